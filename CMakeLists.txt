@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.22)
+project(PowderBed VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(POWDERBED_NATIVE "Compile for the host CPU (-march=native)" OFF)
+option(POWDERBED_BUILD_TESTS "Build the GoogleTest suite" ON)
+if(POWDERBED_NATIVE)
+  add_compile_options(-march=native)
+endif()
+add_compile_options(-Wall -Wextra)
+# sqrt without errno lets the compiler inline it; no other floating-point semantics change.
+add_compile_options(-fno-math-errno)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(NLopt REQUIRED)
+
+# Version and source revision, written into every result so it can be rerun.
+execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE POWDERBED_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT POWDERBED_GIT_REVISION)
+  set(POWDERBED_GIT_REVISION "unknown")
+endif()
+
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(studies)
+add_subdirectory(calibration)
+add_subdirectory(apps)
+
+if(POWDERBED_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,14 @@
+# The `powderbed` executable: one CLI11 app, each sub-command in its own apps/cmd_*.cpp.
+# The commands form a library so that tests can link them too.
+file(GLOB POWDERBED_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_library(powderbed_app_lib STATIC ${POWDERBED_COMMAND_SOURCES})
+target_include_directories(powderbed_app_lib PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(powderbed_app_lib PUBLIC powderbed_core powderbed_io CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
+if(TARGET powderbed_studies)
+  target_link_libraries(powderbed_app_lib PUBLIC powderbed_studies)
+endif()
+
+add_executable(powderbed main.cpp)
+target_link_libraries(powderbed PRIVATE powderbed_app_lib)
+set_target_properties(powderbed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

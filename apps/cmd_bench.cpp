@@ -1,0 +1,209 @@
+// powderbed bench: speed of the engine on the paper's spreading bed (issue: DEM core, item 6).
+// Builds the Table 1 geometry, fills it with 4500 particles of the paper's distribution and
+// settles them once (cached beside the executable), then times N steps at dt 4e-8 s of
+// (a) the settled bed at rest and (b) the blade moving at 100 mm/s, for each thread count.
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.hpp"
+#include "core/simulation.hpp"
+#include "studies/bed_fill.hpp"
+#include "studies/spreading_geometry.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pb::app {
+namespace {
+
+struct BenchOptions {
+  std::size_t particles = 4500;
+  std::int64_t steps = 20000;
+  std::vector<int> threads{1, 2};
+  int repeats = 3;
+  double timestep = 4e-8;
+  double blade_speed = 0.1;
+  std::uint64_t seed = 1;
+  std::string json_path = "results/bench.json";
+  std::string cache_dir;
+};
+
+struct SavedState {
+  std::vector<Vec3> position, velocity, spin;
+  std::vector<double> diameter;
+};
+
+std::string cache_file(const BenchOptions& o) {
+  return o.cache_dir + "/settled-" + std::to_string(o.particles) + "-seed" + std::to_string(o.seed) +
+         "-dt" + std::to_string(static_cast<long>(std::lround(o.timestep * 1e12))) + "ps.bin";
+}
+
+bool load_state(const std::string& path, SavedState& s) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::uint64_t n = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  s.position.resize(n);
+  s.velocity.resize(n);
+  s.spin.resize(n);
+  s.diameter.resize(n);
+  in.read(reinterpret_cast<char*>(s.position.data()), n * sizeof(Vec3));
+  in.read(reinterpret_cast<char*>(s.velocity.data()), n * sizeof(Vec3));
+  in.read(reinterpret_cast<char*>(s.spin.data()), n * sizeof(Vec3));
+  in.read(reinterpret_cast<char*>(s.diameter.data()), n * sizeof(double));
+  return static_cast<bool>(in);
+}
+
+void save_state(const std::string& path, const Particles& p) {
+  fs::create_directories(fs::path(path).parent_path());
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    const std::uint64_t n = p.size();
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    out.write(reinterpret_cast<const char*>(p.position.data()), n * sizeof(Vec3));
+    out.write(reinterpret_cast<const char*>(p.velocity.data()), n * sizeof(Vec3));
+    out.write(reinterpret_cast<const char*>(p.angular_velocity.data()), n * sizeof(Vec3));
+    std::vector<double> d(n);
+    for (std::size_t i = 0; i < n; ++i) d[i] = 2.0 * p.radius[i];
+    out.write(reinterpret_cast<const char*>(d.data()), n * sizeof(double));
+  }
+  fs::rename(tmp, path);
+}
+
+Simulation make_bed(const BenchOptions& o, const studies::SpreadingLayout& layout) {
+  SimulationSettings settings;
+  settings.domain = layout.domain;
+  settings.timestep = o.timestep;
+  return Simulation({studies::paper_powder()}, layout.walls, settings);
+}
+
+SavedState settled_bed(const BenchOptions& o, const studies::SpreadingLayout& layout) {
+  SavedState s;
+  const std::string path = cache_file(o);
+  if (load_state(path, s)) {
+    std::cout << "bench: settled bed from cache " << path << "\n";
+    return s;
+  }
+  std::cout << "bench: settling " << o.particles << " particles once (cached in " << path << ")\n";
+  Simulation sim = make_bed(o, layout);
+  studies::FillSettings fill;
+  fill.count = o.particles;
+  fill.seed = o.seed;
+  studies::insert_fill_cloud(sim, layout, fill);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = studies::settle(sim, fill.rest_energy_per_particle, fill.rest_window, fill.max_time,
+                                 [&](const studies::SettleResult& r) {
+                                   std::fprintf(stderr, "\r  settling: t = %.4f s, KE/particle = %.3e J",
+                                                r.time, r.kinetic_energy_per_particle);
+                                 });
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::fprintf(stderr, "\n");
+  std::cout << "bench: settle " << (r.settled ? "reached rest" : "stopped at max time") << " after "
+            << r.time << " s simulated, " << wall << " s wall, " << sim.particles().size()
+            << " particles kept\n";
+  save_state(path, sim.particles());
+  load_state(path, s);
+  return s;
+}
+
+struct Timing {
+  double wall_s = 0.0;
+  double particle_steps_per_s = 0.0;
+  double contacts_per_particle = 0.0;
+  std::size_t particles = 0;
+};
+
+Timing time_case(const BenchOptions& o, const studies::SpreadingLayout& layout, const SavedState& s,
+                 bool blade_moving, int threads) {
+  omp_set_num_threads(threads);
+  Simulation sim = make_bed(o, layout);
+  for (std::size_t i = 0; i < s.position.size(); ++i)
+    sim.add_particle(s.position[i], s.diameter[i], 0, s.velocity[i], s.spin[i]);
+  if (blade_moving) sim.set_wall_velocity(layout.blade, Vec3(o.blade_speed, 0.0, 0.0));
+  sim.prepare();
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.run(o.steps);
+  Timing t;
+  t.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  t.particles = sim.particles().size();
+  t.particle_steps_per_s = static_cast<double>(t.particles) * o.steps / t.wall_s;
+  t.contacts_per_particle =
+      (2.0 * sim.contact_count() + sim.wall_contact_count()) / std::max<std::size_t>(1, t.particles);
+  return t;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+void run_bench(BenchOptions o) {
+  if (o.cache_dir.empty()) o.cache_dir = (fs::canonical("/proc/self/exe").parent_path() / "bench-cache").string();
+  const auto layout = studies::build_spreading_layout(studies::SpreadingGeometry{}, 0);
+  const SavedState state = settled_bed(o, layout);
+  nlohmann::json cases = nlohmann::json::array();
+  std::printf("%-12s %8s %8s %8s %12s %16s %10s\n", "case", "threads", "particles", "steps", "wall_s",
+              "particle_steps/s", "contacts/p");
+  for (bool blade : {false, true}) {
+    for (int threads : o.threads) {
+      std::vector<double> walls, speeds;
+      Timing last;
+      for (int r = 0; r < o.repeats; ++r) {
+        last = time_case(o, layout, state, blade, threads);
+        walls.push_back(last.wall_s);
+        speeds.push_back(last.particle_steps_per_s);
+      }
+      const char* name = blade ? "blade_100mm" : "bed_at_rest";
+      std::printf("%-12s %8d %8zu %8ld %12.3f %16.4g %10.2f\n", name, threads, last.particles,
+                  static_cast<long>(o.steps), median(walls), median(speeds), last.contacts_per_particle);
+      cases.push_back({{"case", name},
+                       {"threads", threads},
+                       {"particles", last.particles},
+                       {"steps", o.steps},
+                       {"timestep_s", o.timestep},
+                       {"repeats", o.repeats},
+                       {"wall_s_runs", walls},
+                       {"wall_s", median(walls)},
+                       {"particle_steps_per_s_runs", speeds},
+                       {"particle_steps_per_s", median(speeds)},
+                       {"contacts_per_particle", last.contacts_per_particle}});
+    }
+  }
+  nlohmann::json doc = {{"benchmark", "paper spreading bed (Table 1)"},
+                        {"blade_speed_m_s", o.blade_speed},
+                        {"seed", o.seed},
+                        {"cases", cases}};
+  if (!o.json_path.empty()) {
+    const fs::path p(o.json_path);
+    if (p.has_parent_path()) fs::create_directories(p.parent_path());
+    const std::string tmp = o.json_path + ".tmp";
+    std::ofstream(tmp) << doc.dump(2) << "\n";
+    fs::rename(tmp, o.json_path);
+    std::cout << "bench: wrote " << o.json_path << "\n";
+  }
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto opts = std::make_shared<BenchOptions>();
+  CLI::App* cmd = app.add_subcommand("bench", "Time the engine on the paper's settled spreading bed");
+  cmd->add_option("--particles", opts->particles, "Particles in the bed")->capture_default_str();
+  cmd->add_option("--steps", opts->steps, "Timed steps per run")->capture_default_str();
+  cmd->add_option("--threads", opts->threads, "Thread counts to time")->capture_default_str();
+  cmd->add_option("--repeats", opts->repeats, "Runs per case (the median is reported)")->capture_default_str();
+  cmd->add_option("--seed", opts->seed, "Seed of the fill")->capture_default_str();
+  cmd->add_option("--json", opts->json_path, "Where to write the JSON results")->capture_default_str();
+  cmd->add_option("--cache", opts->cache_dir, "Folder for the cached settled bed (default: beside the executable)");
+  cmd->callback([opts] { run_bench(*opts); });
+}
+
+}  // namespace pb::app

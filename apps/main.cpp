@@ -1,0 +1,50 @@
+// powderbed: the command-line entry point. Exit codes: 0 success, 2 bad input (scene errors,
+// command-line errors), 1 any other failure (including a blow-up). Errors go to stderr as one
+// line starting with "powderbed: error: ".
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "apps/commands.hpp"
+#include "core/simulation.hpp"
+#include "io/input_error.hpp"
+#include "io/version.hpp"
+
+namespace {
+
+constexpr int exit_bad_input = 2;
+constexpr int exit_failure = 1;
+
+int report_error(const std::string& message, int code) {
+  std::string line = message;
+  for (char& c : line)
+    if (c == '\n' || c == '\r') c = ' ';
+  std::cerr << "powderbed: error: " << line << std::endl;
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"PowderBed: discrete element simulation of metal powder spreading", "powderbed"};
+  app.set_version_flag("--version", std::string("powderbed ") + pb::version() + " (git " +
+                                        pb::git_revision() + ")");
+  app.require_subcommand(1);
+  pb::app::add_run_command(app);
+  pb::app::add_bench_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {  // --help, --version
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    return report_error(e.what(), exit_bad_input);
+  } catch (const pb::io::InputError& e) {
+    return report_error(e.what(), exit_bad_input);
+  } catch (const pb::BlowUpError& e) {
+    return report_error(e.what(), exit_failure);
+  } catch (const std::exception& e) {
+    return report_error(e.what(), exit_failure);
+  }
+  return 0;
+}

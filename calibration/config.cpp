@@ -1,0 +1,273 @@
+#include "calibration/config.hpp"
+
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "core/timestep.hpp"
+
+namespace pb::calibration {
+
+using io::InputError;
+using io::MapReader;
+using io::Range;
+
+namespace {
+
+Material read_material(const std::string& name, const MapReader& m) {
+  m.allow_only({"density", "youngs_modulus", "poisson_ratio", "restitution", "sliding_friction",
+                "rolling_friction", "cohesion_energy_density", "cohesion_model"});
+  Material out;
+  out.name = name;
+  out.density = m.number("density", Range::positive());
+  out.youngs_modulus = m.number("youngs_modulus", Range::positive());
+  out.poisson_ratio = m.number("poisson_ratio", Range::half_open(0.0, 0.5));
+  out.restitution = m.number("restitution", Range::open_closed(0.0, 1.0));
+  out.sliding_friction = m.number("sliding_friction", Range::non_negative());
+  out.rolling_friction = m.number("rolling_friction", Range::non_negative());
+  out.cohesion_energy_density = m.number("cohesion_energy_density", Range::non_negative());
+  out.cohesion_model = m.choice("cohesion_model", {"sjkr", "sjkr2"}, "sjkr") == "sjkr2"
+                           ? CohesionModel::sjkr2
+                           : CohesionModel::sjkr;
+  return out;
+}
+
+struct Common {
+  std::vector<std::pair<std::string, Material>> materials;
+  PowderSpec powder;
+  std::uint64_t seed = 1;
+
+  const Material& find(const MapReader& reader, const std::string& key) const {
+    const std::string name = reader.string(key);
+    std::string names;
+    for (const auto& [n, m] : materials) {
+      if (n == name) return m;
+      names += (names.empty() ? "" : ", ") + n;
+    }
+    throw reader.error(key, "the name of a material (" + names + ")", name);
+  }
+};
+
+// materials, powder, timestep, seed. `wall_reader`/`wall_key` name the wall's material.
+Common read_common(const MapReader& root, const MapReader& wall_reader, std::string& wall_name) {
+  Common c;
+  for (const auto& [name, reader] : root.named_maps("materials"))
+    c.materials.emplace_back(name, read_material(name, reader));
+  if (c.materials.empty()) throw root.error("materials", "at least one material", "an empty map");
+
+  const MapReader p = root.map("powder");
+  p.allow_only({"material", "diameters", "number_fractions"});
+  c.powder.powder = c.find(p, "material");
+  c.powder.diameters = p.numbers("diameters", Range::positive());
+  c.powder.number_fractions = p.numbers("number_fractions", Range::closed(0.0, 1.0));
+  if (c.powder.number_fractions.size() != c.powder.diameters.size())
+    throw p.error("number_fractions",
+                  "as many entries as diameters (" + std::to_string(c.powder.diameters.size()) + ")",
+                  std::to_string(c.powder.number_fractions.size()));
+  const double sum = std::accumulate(c.powder.number_fractions.begin(), c.powder.number_fractions.end(), 0.0);
+  if (std::abs(sum - 1.0) > 1e-6)
+    throw p.error("number_fractions", "fractions summing to 1", "a sum of " + io::format_number(sum));
+
+  wall_name = wall_reader.string_or("material", p.string("material"));
+  c.powder.wall = wall_reader.has("material") ? c.find(wall_reader, "material") : c.powder.powder;
+  if (c.powder.wall.cohesion_model != c.powder.powder.cohesion_model)
+    throw wall_reader.error("material", "a material with the powder's cohesion model (" +
+                                            std::string(to_string(c.powder.powder.cohesion_model)) + ")",
+                            wall_name);
+
+  const bool given = root.has("timestep"), fraction = root.has("timestep_rayleigh_fraction");
+  if (given && fraction)
+    throw root.error("timestep_rayleigh_fraction", "exactly one of timestep, timestep_rayleigh_fraction", "both");
+  if (!given && !fraction)
+    throw root.error("timestep", "timestep or timestep_rayleigh_fraction (required)", "nothing");
+  const std::string key = given ? "timestep" : "timestep_rayleigh_fraction";
+  const double value = root.number(key, Range::positive());
+  c.powder.timestep = given ? value : 0.0;
+  c.powder.timestep_rayleigh_fraction = given ? 0.0 : value;
+  try {
+    resolve_timestep(c.powder);
+  } catch (const std::invalid_argument& e) {
+    throw root.error(key, e.what());
+  }
+  c.seed = root.has("seed") ? root.unsigned_integer("seed") : 1;
+  return c;
+}
+
+SettleSpec read_settle(const MapReader& root, const SettleSpec& defaults) {
+  SettleSpec s = defaults;
+  if (!root.has("settle")) return s;
+  const MapReader m = root.map("settle");
+  m.allow_only({"rest_energy_per_particle", "rest_window", "max_time"});
+  s.rest_energy_per_particle = m.number_or("rest_energy_per_particle", s.rest_energy_per_particle, Range::positive());
+  s.rest_window = m.number_or("rest_window", s.rest_window, Range::positive());
+  s.max_time = m.number_or("max_time", s.max_time, Range::positive());
+  if (!(s.max_time > s.rest_window))
+    throw m.error("max_time", "a time longer than rest_window (" + io::format_number(s.rest_window) + " s)",
+                  io::format_number(s.max_time));
+  return s;
+}
+
+// Any remaining inconsistency found by the experiment's own check, reported at `reader`.
+template <class Setup>
+void check(const MapReader& root, const Setup& setup) {
+  try {
+    validate(setup);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(root.location(), e.what());
+  }
+}
+
+}  // namespace
+
+ReposeConfig parse_repose_config(const io::YamlDocument& doc) {
+  const MapReader root = MapReader::root(doc);
+  root.allow_only({"description", "materials", "powder", "timestep", "timestep_rayleigh_fraction", "seed",
+                   "base", "cloud", "settle", "extractor"});
+  if (root.has("description")) root.string("description");
+  ReposeConfig out;
+  out.file = doc.file;
+  out.resolved_yaml = io::to_yaml_text(doc.root);
+  const MapReader base = root.map("base");
+  base.allow_only({"diameter", "material"});
+  Common c = read_common(root, base, out.wall_material_name);
+  out.powder = c.powder;
+  out.seed = c.seed;
+  ReposeSetup& s = out.setup;
+  s.base_diameter = base.number("diameter", Range::positive());
+  const double d_max = out.powder.largest_diameter();
+  if (s.base_diameter < 4.0 * d_max)
+    throw base.error("diameter", "a base at least 4 largest diameters wide (" + io::format_number(4.0 * d_max) + " m)",
+                     io::format_number(s.base_diameter));
+
+  if (root.has("cloud")) {
+    const MapReader m = root.map("cloud");
+    m.allow_only({"shape", "angle_deg", "packing", "bulk_packing", "radius_fraction", "gap_diameters",
+                  "particle_count"});
+    s.cloud.shape = m.choice("shape", {"cone", "cylinder"}, "cone") == "cone" ? ReposeCloud::Shape::cone
+                                                                              : ReposeCloud::Shape::cylinder;
+    s.cloud.angle_deg = m.number_or("angle_deg", s.cloud.angle_deg, {0.0, 90.0, false, false});
+    s.cloud.packing = m.number_or("packing", s.cloud.packing, {0.0, 0.5, false, false});
+    s.cloud.bulk_packing = m.number_or("bulk_packing", s.cloud.bulk_packing, {0.0, 0.75, false, false});
+    s.cloud.radius_fraction = m.number_or("radius_fraction", s.cloud.radius_fraction, Range::open_closed(0.0, 1.0));
+    s.cloud.gap_diameters = m.number_or("gap_diameters", s.cloud.gap_diameters, Range::non_negative());
+    if (m.has("particle_count")) s.cloud.particle_count = static_cast<std::size_t>(m.integer("particle_count", 0, 10000000));
+  }
+  s.settle = read_settle(root, s.settle);
+  if (root.has("extractor")) {
+    const MapReader m = root.map("extractor");
+    m.allow_only({"directions", "first_direction_deg", "sector_half_angle_deg", "points", "band_low", "band_high",
+                  "resolution", "point_window"});
+    ReposeExtractorOptions& e = s.extractor;
+    e.directions = static_cast<int>(m.has("directions") ? m.integer("directions", 1, 360) : e.directions);
+    e.first_direction_deg = m.number_or("first_direction_deg", e.first_direction_deg);
+    e.sector_half_angle_deg = m.number_or("sector_half_angle_deg", e.sector_half_angle_deg, Range::open_closed(0.0, 90.0));
+    e.points = static_cast<int>(m.has("points") ? m.integer("points", 2, 1000) : e.points);
+    e.band_low = m.number_or("band_low", e.band_low, Range::half_open(0.0, 1.0));
+    e.band_high = m.number_or("band_high", e.band_high, Range::open_closed(0.0, 1.0));
+    if (!(e.band_low < e.band_high))
+      throw m.error("band_high", "a fraction above band_low (" + io::format_number(e.band_low) + ")",
+                    io::format_number(e.band_high));
+    e.resolution = m.number_or("resolution", e.resolution, Range::non_negative());
+    e.point_window = m.number_or("point_window", e.point_window, Range::non_negative());
+  }
+  check(root, s);
+  return out;
+}
+
+ReposeConfig load_repose_config(const std::string& path, const std::vector<std::string>& overrides) {
+  io::YamlDocument doc = io::load_yaml_file(path);
+  io::apply_overrides(doc, overrides);
+  return parse_repose_config(doc);
+}
+
+SlipConfig parse_slip_config(const io::YamlDocument& doc) {
+  const MapReader root = MapReader::root(doc);
+  root.allow_only({"description", "materials", "powder", "timestep", "timestep_rayleigh_fraction", "seed",
+                   "plate", "layer", "settle", "onset"});
+  if (root.has("description")) root.string("description");
+  SlipConfig out;
+  out.file = doc.file;
+  out.resolved_yaml = io::to_yaml_text(doc.root);
+  const MapReader plate = root.map("plate");
+  plate.allow_only({"material"});
+  Common c = read_common(root, plate, out.wall_material_name);
+  out.powder = c.powder;
+  out.seed = c.seed;
+  SlipSetup& s = out.setup;
+  const double d_mean = out.powder.mean_diameter();
+  if (root.has("layer")) {
+    const MapReader m = root.map("layer");
+    m.allow_only({"thickness_diameters", "length_diameters", "width_diameters", "periodic", "packing",
+                  "bulk_packing", "gap_diameters"});
+    SlipLayer& l = s.layer;
+    l.thickness_diameters = m.number_or("thickness_diameters", l.thickness_diameters, Range::positive());
+    l.length_diameters = m.number_or("length_diameters", l.length_diameters, Range::positive());
+    l.width_diameters = m.number_or("width_diameters", l.width_diameters, Range::positive());
+    if (m.has("periodic")) {
+      const YAML::Node v = m.value("periodic");
+      bool px = false, py = false;
+      if (!v.IsSequence() || v.size() != 2 || !YAML::convert<bool>::decode(v[0], px) ||
+          !YAML::convert<bool>::decode(v[1], py))
+        throw m.error("periodic", "a list of 2 booleans [x, y]", io::describe_node(v));
+      l.periodic_x = px;
+      l.periodic_y = py;
+    }
+    l.packing = m.number_or("packing", l.packing, {0.0, 0.5, false, false});
+    l.bulk_packing = m.number_or("bulk_packing", l.bulk_packing, {0.0, 0.75, false, false});
+    l.gap_diameters = m.number_or("gap_diameters", l.gap_diameters, Range::non_negative());
+    // The engine needs a periodic length of at least twice its neighbour cell.
+    const double cell = out.powder.largest_diameter() + 0.2 * out.powder.smallest_diameter();
+    const double need = 2.0 * cell / d_mean;
+    if (l.periodic_x && l.length_diameters < need)
+      throw m.error("length_diameters", "at least " + io::format_number(std::ceil(need)) +
+                                            " mean diameters along a periodic axis (twice the neighbour cell)",
+                    io::format_number(l.length_diameters));
+    if (l.periodic_y && l.width_diameters < need)
+      throw m.error("width_diameters", "at least " + io::format_number(std::ceil(need)) +
+                                           " mean diameters along a periodic axis (twice the neighbour cell)",
+                    io::format_number(l.width_diameters));
+  }
+  s.settle = read_settle(root, s.settle);
+  if (root.has("onset")) {
+    const MapReader m = root.map("onset");
+    m.allow_only({"method", "slip_distance_diameters", "check_interval", "bisection", "ramp"});
+    s.method = m.choice("method", {"bisection", "ramp"}, "bisection") == "ramp" ? SlipSetup::Method::ramp
+                                                                              : SlipSetup::Method::bisection;
+    s.slip_distance_diameters = m.number_or("slip_distance_diameters", s.slip_distance_diameters, Range::positive());
+    s.check_interval = m.number_or("check_interval", s.check_interval, Range::positive());
+    if (m.has("bisection")) {
+      const MapReader b = m.map("bisection");
+      b.allow_only({"low_deg", "high_deg", "tolerance_deg", "trial_rate_deg_per_s", "hold_time"});
+      s.low_deg = b.number_or("low_deg", s.low_deg, Range::half_open(0.0, 90.0));
+      s.high_deg = b.number_or("high_deg", s.high_deg, Range::open_closed(0.0, 90.0));
+      if (!(s.high_deg > s.low_deg))
+        throw b.error("high_deg", "an angle above low_deg (" + io::format_number(s.low_deg) + ")",
+                      io::format_number(s.high_deg));
+      s.tolerance_deg = b.number_or("tolerance_deg", s.tolerance_deg, Range::positive());
+      s.trial_rate_deg_per_s = b.number_or("trial_rate_deg_per_s", s.trial_rate_deg_per_s, Range::non_negative());
+      s.hold_time = b.number_or("hold_time", s.hold_time, Range::positive());
+    }
+    if (m.has("ramp")) {
+      const MapReader r = m.map("ramp");
+      r.allow_only({"rate_deg_per_s", "start_deg", "max_deg", "velocity_threshold", "velocity_window"});
+      s.ramp_rate_deg_per_s = r.number_or("rate_deg_per_s", s.ramp_rate_deg_per_s, Range::positive());
+      s.ramp_start_deg = r.number_or("start_deg", s.ramp_start_deg, Range::half_open(0.0, 90.0));
+      s.ramp_max_deg = r.number_or("max_deg", s.ramp_max_deg, Range::open_closed(0.0, 90.0));
+      if (!(s.ramp_max_deg > s.ramp_start_deg))
+        throw r.error("max_deg", "an angle above start_deg (" + io::format_number(s.ramp_start_deg) + ")",
+                      io::format_number(s.ramp_max_deg));
+      s.velocity_threshold = r.number_or("velocity_threshold", s.velocity_threshold, Range::positive());
+      s.velocity_window = r.number_or("velocity_window", s.velocity_window, Range::positive());
+    }
+  }
+  check(root, s);
+  return out;
+}
+
+SlipConfig load_slip_config(const std::string& path, const std::vector<std::string>& overrides) {
+  io::YamlDocument doc = io::load_yaml_file(path);
+  io::apply_overrides(doc, overrides);
+  return parse_slip_config(doc);
+}
+
+}  // namespace pb::calibration

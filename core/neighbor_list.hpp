@@ -1,0 +1,55 @@
+#pragma once
+// Verlet neighbour lists built from a cell list, with the per-contact state stored beside them.
+// The pair list is a half list grouped by the lower particle index; its tangential springs
+// survive rebuilds (matched by particle, sign-corrected if the pair's order flips) and are dropped
+// when a contact opens. Particle-wall candidates are a second list grouped by particle.
+#include <cstdint>
+#include <vector>
+
+#include "domain.hpp"
+#include "particles.hpp"
+#include "walls.hpp"
+
+namespace pb {
+
+struct ContactLists {
+  // Pairs (i, partner) with i < partner, for i in [pair_begin[i], pair_begin[i+1]).
+  std::vector<std::uint32_t> pair_begin;
+  std::vector<std::uint32_t> pair_partner;
+  std::vector<Vec3> pair_spring;            // tangential history xi of i relative to partner
+  std::vector<std::uint8_t> pair_touching;  // in contact at the last force evaluation
+  // Written by the force pass, read by the gather: force on i and torque on the partner.
+  std::vector<Vec3> pair_force;
+  std::vector<Vec3> pair_partner_torque;
+  // For each particle, the pairs where it is the partner, in increasing pair order.
+  std::vector<std::uint32_t> reverse_begin;
+  std::vector<std::uint32_t> reverse_pair;
+  // Particle-wall candidates grouped by particle.
+  std::vector<std::uint32_t> wall_begin;
+  std::vector<std::uint16_t> wall_id;
+  std::vector<Vec3> wall_spring;
+  std::vector<std::uint8_t> wall_touching;
+
+  std::size_t pair_count() const { return pair_partner.size(); }
+};
+
+struct CellGrid {
+  Vec3 origin;
+  Vec3 cell_size;
+  std::array<int, 3> cells{1, 1, 1};
+  int cell_of(const Vec3& x) const;
+  int count() const { return cells[0] * cells[1] * cells[2]; }
+};
+
+// Grid covering the domain with cells no smaller than min_cell_size.
+CellGrid make_cell_grid(const Domain& domain, double min_cell_size);
+
+// Builds new lists for `particles` (already wrapped, filtered and ordered). `old_to_new` maps each
+// old particle slot to its new slot or -1 if removed; history of touching contacts in `old` moves
+// to the new lists. `wall_offsets` are the walls' displacements at this time.
+void build_contact_lists(const Particles& particles, const Domain& domain, const CellGrid& grid,
+                         const std::vector<Wall>& walls, const std::vector<Vec3>& wall_offsets,
+                         double skin, const ContactLists& old,
+                         const std::vector<std::int64_t>& old_to_new, ContactLists& out);
+
+}  // namespace pb

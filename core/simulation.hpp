@@ -1,0 +1,118 @@
+#pragma once
+// The DEM engine: velocity Verlet (LIGGGHTS nve/sphere) with the contact laws of
+// contact_laws.hpp, Verlet lists with skin, walls, periodicity, time-dependent gravity.
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "domain.hpp"
+#include "material.hpp"
+#include "neighbor_list.hpp"
+#include "particles.hpp"
+#include "walls.hpp"
+
+namespace pb {
+
+// Gravity that can rotate about an axis at a constant rate (tilt tests).
+struct GravitySchedule {
+  Vec3 initial = Vec3(0.0, 0.0, -9.81);  // m/s2 at t <= tilt_start
+  Vec3 tilt_axis = Vec3::UnitY();        // unit
+  double tilt_rate = 0.0;                // rad/s
+  double tilt_start = 0.0;               // s
+  double tilt_max = 0.0;                 // rad; the rotation stops there
+  Vec3 at(double t) const;
+  double tilt_angle(double t) const;
+};
+
+struct SimulationSettings {
+  Domain domain;
+  GravitySchedule gravity;
+  double timestep = 0.0;              // s, resolved by choose_timestep
+  double skin = 0.0;                  // m; <= 0 picks 0.2 x smallest diameter
+  double max_overlap_fraction = 0.3;  // of the smaller radius; above it the run stops
+  int sort_interval = 20;             // rebuilds between spatial sorts of the particles; 0: never
+};
+
+// A run that blew up: NaN or an overlap beyond the limit.
+class BlowUpError : public std::runtime_error {
+ public:
+  BlowUpError(const std::string& what, std::int64_t id_a, std::int64_t id_b, std::int64_t step,
+              double time)
+      : std::runtime_error(what), particle_a(id_a), particle_b(id_b), step(step), time(time) {}
+  std::int64_t particle_a, particle_b;  // particle ids (b = -1 for a wall or a single particle)
+  std::int64_t step;
+  double time;
+};
+
+class Simulation {
+ public:
+  Simulation(std::vector<Material> materials, std::vector<Wall> walls, SimulationSettings settings);
+
+  Particles& particles() { return particles_; }
+  const Particles& particles() const { return particles_; }
+  const std::vector<Material>& materials() const { return materials_; }
+  const std::vector<Wall>& walls() const { return walls_; }
+  const SimulationSettings& settings() const { return settings_; }
+
+  // Adds a particle; the lists are rebuilt before the next force evaluation.
+  std::int64_t add_particle(const Vec3& position, double diameter, int material,
+                            const Vec3& velocity = Vec3::Zero(), const Vec3& spin = Vec3::Zero());
+  // Changes a wall's motion from now on (the wall keeps the displacement it has).
+  void set_wall_velocity(std::size_t wall, const Vec3& velocity, double stop_time =
+                                                                     std::numeric_limits<double>::infinity());
+  void set_gravity(const GravitySchedule& gravity) { settings_.gravity = gravity; }
+
+  void step();
+  void run(std::int64_t steps);
+
+  double time() const { return time_; }
+  std::int64_t step_count() const { return step_; }
+  double timestep() const { return settings_.timestep; }
+  double skin() const { return settings_.skin; }
+  Vec3 wall_offset(std::size_t wall) const { return walls_[wall].motion.displacement(time_) + wall_base_[wall]; }
+
+  // Diagnostics.
+  double kinetic_energy() const;      // translational + rotational, J
+  double elastic_energy() const;      // Hertz normal energy 8/15 Y* sqrt(R*) delta^(5/2) of all contacts, J
+  std::size_t contact_count() const;  // particle-particle contacts in touch
+  std::size_t wall_contact_count() const;
+  double max_overlap_ratio() const { return max_overlap_ratio_; }  // largest seen, overlap / min radius
+  std::int64_t rebuild_count() const { return rebuilds_; }
+  std::int64_t removed_count() const { return removed_; }
+  const ContactLists& contact_lists() const { return lists_; }
+
+  // Forces the neighbour lists to be rebuilt before the next force evaluation.
+  void request_rebuild() { needs_rebuild_ = true; }
+  // Computes forces at the current state without advancing (done before the first step).
+  void prepare();
+
+ private:
+  void rebuild();
+  // Forces and torques at the current state; final_kick > 0 also applies v += final_kick F / m.
+  void compute_forces(bool update_history, double final_kick = 0.0);
+  void check_overlap_guard(double worst_ratio, std::int64_t a, std::int64_t b);
+  double max_cutoff_radius() const;
+
+  std::vector<Material> materials_;
+  std::vector<Wall> walls_;
+  std::vector<Vec3> wall_base_;  // displacement accumulated before the current motion began
+  SimulationSettings settings_;
+  ContactTable table_;
+  Particles particles_;
+  ContactLists lists_;
+  CellGrid grid_;
+  std::vector<Vec3> position_at_build_;
+  std::vector<Vec3> wall_offset_at_build_;
+  double time_ = 0.0;
+  std::int64_t step_ = 0;
+  bool needs_rebuild_ = true;
+  bool prepared_ = false;
+  double grid_radius_ = 0.0;
+  double max_overlap_ratio_ = 0.0;
+  std::int64_t rebuilds_ = 0;
+  std::int64_t removed_ = 0;
+};
+
+}  // namespace pb

@@ -1,0 +1,11 @@
+# I/O at the edge of the engine: YAML scene files, HDF5 particle states, JSON summaries.
+add_library(powderbed_io
+  input_error.cpp yaml_reader.cpp yaml_override.cpp
+  scene.cpp scene_objects.cpp scene_build.cpp
+  hdf5_writer.cpp hdf5_reader.cpp json_writer.cpp atomic_file.cpp version.cpp)
+target_include_directories(powderbed_io PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(powderbed_io PUBLIC powderbed_core yaml-cpp nlohmann_json::nlohmann_json
+                      PRIVATE HDF5::HDF5)
+# Only version.cpp sees the revision, so a new commit recompiles one file.
+set_source_files_properties(version.cpp PROPERTIES COMPILE_DEFINITIONS
+  "POWDERBED_VERSION_STRING=\"${PROJECT_VERSION}\";POWDERBED_GIT_REVISION_STRING=\"${POWDERBED_GIT_REVISION}\"")

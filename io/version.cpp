@@ -1,0 +1,15 @@
+#include "io/version.hpp"
+
+#ifndef POWDERBED_VERSION_STRING
+#define POWDERBED_VERSION_STRING "unknown"
+#endif
+#ifndef POWDERBED_GIT_REVISION_STRING
+#define POWDERBED_GIT_REVISION_STRING "unknown"
+#endif
+
+namespace pb {
+
+const char* version() { return POWDERBED_VERSION_STRING; }
+const char* git_revision() { return POWDERBED_GIT_REVISION_STRING; }
+
+}  // namespace pb

@@ -1,0 +1,365 @@
+#include "io/yaml_reader.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace pb::io {
+
+// ---- Documents ----
+
+YamlDocument parse_yaml_text(const std::string& text, const std::string& file_label) {
+  YamlDocument doc;
+  doc.file = file_label;
+  try {
+    doc.root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(Location{file_label, "", e.mark.line + 1}, "YAML syntax error: " + e.msg);
+  }
+  return doc;
+}
+
+YamlDocument load_yaml_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(Location{path, "", 0}, "cannot open the file for reading");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_yaml_text(text.str(), path);
+}
+
+std::string to_yaml_text(const YAML::Node& root) {
+  YAML::Emitter out;
+  out << root;
+  return std::string(out.c_str()) + "\n";
+}
+
+// ---- Formatting ----
+
+bool Range::contains(double x) const {
+  const bool above = min_inclusive ? x >= min : x > min;
+  const bool below = max_inclusive ? x <= max : x < max;
+  return above && below;
+}
+
+std::string format_number(double x) {
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, x);
+  return std::string(buffer, result.ptr);
+}
+
+std::string Range::describe() const {
+  const bool has_min = std::isfinite(min), has_max = std::isfinite(max);
+  if (!has_min && !has_max) return "a number";
+  if (!has_max) return std::string("a number ") + (min_inclusive ? ">= " : "> ") + format_number(min);
+  if (!has_min) return std::string("a number ") + (max_inclusive ? "<= " : "< ") + format_number(max);
+  return std::string("a number in ") + (min_inclusive ? "[" : "(") + format_number(min) + ", " +
+         format_number(max) + (max_inclusive ? "]" : ")");
+}
+
+std::string describe_node(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "nothing";
+  if (node.IsScalar()) {
+    std::string text = node.Scalar();
+    if (text.empty()) return "an empty string";
+    if (text.size() > 40) text = text.substr(0, 37) + "...";
+    return text;
+  }
+  if (node.IsMap()) return "a map";
+  const bool short_scalars =
+      node.size() <= 6 && std::all_of(node.begin(), node.end(), [](const YAML::Node& e) {
+        return e.IsScalar() && e.Scalar().size() <= 12;
+      });
+  if (!short_scalars) return "a list of " + std::to_string(node.size());
+  std::string out = "[";
+  for (std::size_t k = 0; k < node.size(); ++k) out += (k ? ", " : "") + node[k].Scalar();
+  return out + "]";
+}
+
+namespace {
+
+std::optional<double> parse_double(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double x = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size() || !std::isfinite(x)) return std::nullopt;
+  return x;
+}
+
+bool is_overridden(const YamlDocument& doc, const std::string& path) {
+  for (const std::string& k : doc.overridden_keys) {
+    if (path == k) return true;
+    if (path.size() > k.size() && path.compare(0, k.size(), k) == 0 &&
+        (path[k.size()] == '.' || path[k.size()] == '['))
+      return true;
+  }
+  return false;
+}
+
+std::string join(std::initializer_list<const char*> words) {
+  std::string out;
+  for (const char* w : words) out += (out.empty() ? "" : ", ") + std::string(w);
+  return out;
+}
+
+}  // namespace
+
+// ---- MapReader ----
+
+MapReader::MapReader(const YamlDocument& doc, const YAML::Node& node, std::string path, int line)
+    : doc_(&doc), node_(node), path_(std::move(path)), line_(line) {
+  if (!node_.IsMap())
+    throw InputError(location(), path_.empty() ? "a map of settings" : "a map", describe_node(node_));
+}
+
+MapReader MapReader::root(const YamlDocument& doc) {
+  const int line = doc.root.IsDefined() ? std::max(doc.root.Mark().line + 1, 1) : 1;
+  return MapReader(doc, doc.root, "", line);
+}
+
+std::string MapReader::child_path(const std::string& key) const {
+  return path_.empty() ? key : path_ + "." + key;
+}
+
+Location MapReader::location_of(const std::string& path, const YAML::Node& node) const {
+  if (is_overridden(*doc_, path)) return Location{doc_->file, path, 0, true};
+  return Location{doc_->file, path, std::max(node.Mark().line + 1, 0), false};
+}
+
+Location MapReader::location() const {
+  if (is_overridden(*doc_, path_)) return Location{doc_->file, path_, 0, true};
+  return Location{doc_->file, path_, line_, false};
+}
+
+Location MapReader::location(const std::string& key) const {
+  if (auto e = find(key)) return location_of(child_path(key), e->key);
+  Location where = location();
+  where.key = child_path(key);
+  return where;
+}
+
+InputError MapReader::error(const std::string& key, const std::string& expected,
+                            const std::string& got) const {
+  return InputError(location(key), expected, got);
+}
+
+InputError MapReader::error(const std::string& key, const std::string& message) const {
+  return InputError(location(key), message);
+}
+
+std::optional<MapReader::Entry> MapReader::find(const std::string& key) const {
+  for (auto it = node_.begin(); it != node_.end(); ++it)
+    if (it->first.IsScalar() && it->first.Scalar() == key) return Entry{it->first, it->second};
+  return std::nullopt;
+}
+
+MapReader::Entry MapReader::require(const std::string& key, const std::string& expected) const {
+  auto e = find(key);
+  if (!e) throw error(key, expected + " (required)", "nothing");
+  return *e;
+}
+
+bool MapReader::has(const std::string& key) const { return find(key).has_value(); }
+
+std::vector<std::string> MapReader::keys() const {
+  std::vector<std::string> out;
+  for (auto it = node_.begin(); it != node_.end(); ++it)
+    out.push_back(it->first.IsScalar() ? it->first.Scalar() : describe_node(it->first));
+  return out;
+}
+
+void MapReader::allow_only(std::initializer_list<const char*> allowed) const {
+  std::set<std::string> seen;
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    const std::string name = it->first.IsScalar() ? it->first.Scalar() : describe_node(it->first);
+    const Location where = location_of(child_path(name), it->first);
+    const bool known = std::any_of(allowed.begin(), allowed.end(),
+                                   [&](const char* a) { return name == a; });
+    if (!it->first.IsScalar() || !known)
+      throw InputError(where, "one of " + join(allowed), "unknown key '" + name + "'");
+    if (!seen.insert(name).second)
+      throw InputError(where, "each key once", "'" + name + "' again");
+  }
+}
+
+YAML::Node MapReader::value(const std::string& key) const { return require(key, "a value").value; }
+
+double MapReader::to_number(const YAML::Node& node, const std::string& path, const Range& range,
+                            const std::string& what) const {
+  const Location where = location_of(path, node);
+  const auto x = node.IsScalar() ? parse_double(node.Scalar()) : std::nullopt;
+  if (!x || !range.contains(*x)) throw InputError(where, what, describe_node(node));
+  return *x;
+}
+
+double MapReader::number(const std::string& key, const Range& range) const {
+  const Entry e = require(key, range.describe());
+  const Location where = location_of(child_path(key), e.key);
+  const auto x = e.value.IsScalar() ? parse_double(e.value.Scalar()) : std::nullopt;
+  if (!x || !range.contains(*x)) throw InputError(where, range.describe(), describe_node(e.value));
+  return *x;
+}
+
+double MapReader::number_or(const std::string& key, double fallback, const Range& range) const {
+  return has(key) ? number(key, range) : fallback;
+}
+
+std::optional<double> MapReader::optional_number(const std::string& key, const Range& range) const {
+  if (!has(key)) return std::nullopt;
+  return number(key, range);
+}
+
+long long MapReader::integer(const std::string& key, long long min, long long max) const {
+  std::string expected = "an integer";
+  if (min != std::numeric_limits<long long>::min() && max != std::numeric_limits<long long>::max())
+    expected += " in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  else if (min != std::numeric_limits<long long>::min())
+    expected += " >= " + std::to_string(min);
+  else if (max != std::numeric_limits<long long>::max())
+    expected += " <= " + std::to_string(max);
+  const Entry e = require(key, expected);
+  const std::string text = e.value.IsScalar() ? e.value.Scalar() : std::string();
+  long long v = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  bool ok = !text.empty() && r.ec == std::errc() && r.ptr == text.data() + text.size();
+  if (!ok) {  // also accept integral floats such as 1e3
+    const auto x = parse_double(text);
+    ok = x && std::floor(*x) == *x && std::abs(*x) < 9.0e15;
+    if (ok) v = static_cast<long long>(*x);
+  }
+  if (!ok || v < min || v > max)
+    throw InputError(location_of(child_path(key), e.key), expected, describe_node(e.value));
+  return v;
+}
+
+std::uint64_t MapReader::unsigned_integer(const std::string& key) const {
+  const Entry e = require(key, "a non-negative integer");
+  const std::string text = e.value.IsScalar() ? e.value.Scalar() : std::string();
+  std::uint64_t v = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size())
+    throw InputError(location_of(child_path(key), e.key), "a non-negative integer",
+                     describe_node(e.value));
+  return v;
+}
+
+bool MapReader::boolean(const std::string& key) const {
+  const Entry e = require(key, "true or false");
+  bool v = false;
+  if (!e.value.IsScalar() || !YAML::convert<bool>::decode(e.value, v))
+    throw InputError(location_of(child_path(key), e.key), "true or false", describe_node(e.value));
+  return v;
+}
+
+bool MapReader::boolean_or(const std::string& key, bool fallback) const {
+  return has(key) ? boolean(key) : fallback;
+}
+
+std::string MapReader::string(const std::string& key) const {
+  const Entry e = require(key, "a string");
+  if (!e.value.IsScalar() || e.value.Scalar().empty())
+    throw InputError(location_of(child_path(key), e.key), "a string", describe_node(e.value));
+  return e.value.Scalar();
+}
+
+std::string MapReader::string_or(const std::string& key, const std::string& fallback) const {
+  return has(key) ? string(key) : fallback;
+}
+
+std::string MapReader::choice(const std::string& key, const std::vector<std::string>& options,
+                              const std::string& fallback) const {
+  std::string expected = "one of";
+  for (std::size_t k = 0; k < options.size(); ++k) expected += (k ? ", " : " ") + options[k];
+  if (!has(key) && !fallback.empty()) return fallback;
+  const Entry e = require(key, expected);
+  const std::string text = e.value.IsScalar() ? e.value.Scalar() : std::string();
+  if (std::find(options.begin(), options.end(), text) == options.end() || text.empty())
+    throw InputError(location_of(child_path(key), e.key), expected, describe_node(e.value));
+  return text;
+}
+
+Vec3 MapReader::vec3(const std::string& key, const Range& range) const {
+  const std::string expected = "a list of 3 numbers [x, y, z]";
+  const Entry e = require(key, expected);
+  if (!e.value.IsSequence() || e.value.size() != 3)
+    throw InputError(location_of(child_path(key), e.key), expected, describe_node(e.value));
+  Vec3 v;
+  for (int a = 0; a < 3; ++a)
+    v[a] = to_number(e.value[a], child_path(key) + "[" + std::to_string(a) + "]", range,
+                     range.describe());
+  return v;
+}
+
+Vec3 MapReader::vec3_or(const std::string& key, const Vec3& fallback) const {
+  return has(key) ? vec3(key) : fallback;
+}
+
+Vec3 MapReader::direction(const std::string& key) const {
+  const Vec3 v = vec3(key);
+  const double length = v.norm();
+  if (!(length > 0.0)) throw error(key, "a non-zero direction", describe_node(value(key)));
+  return v / length;
+}
+
+std::vector<double> MapReader::numbers(const std::string& key, const Range& range,
+                                       std::size_t min_count) const {
+  const std::string expected = "a list of numbers";
+  const Entry e = require(key, expected);
+  if (!e.value.IsSequence() || e.value.size() < min_count)
+    throw InputError(location_of(child_path(key), e.key),
+                     expected + " (at least " + std::to_string(min_count) + ")",
+                     describe_node(e.value));
+  std::vector<double> out;
+  for (std::size_t k = 0; k < e.value.size(); ++k)
+    out.push_back(to_number(e.value[k], child_path(key) + "[" + std::to_string(k) + "]", range,
+                            range.describe()));
+  return out;
+}
+
+std::array<bool, 3> MapReader::bools3(const std::string& key) const {
+  const std::string expected = "a list of 3 booleans [x, y, z]";
+  const Entry e = require(key, expected);
+  const Location where = location_of(child_path(key), e.key);
+  if (!e.value.IsSequence() || e.value.size() != 3) throw InputError(where, expected, describe_node(e.value));
+  std::array<bool, 3> out{};
+  for (int a = 0; a < 3; ++a)
+    if (!e.value[a].IsScalar() || !YAML::convert<bool>::decode(e.value[a], out[a]))
+      throw InputError(where, expected, describe_node(e.value));
+  return out;
+}
+
+MapReader MapReader::map(const std::string& key) const {
+  const Entry e = require(key, "a map");
+  const Location where = location_of(child_path(key), e.key);
+  if (!e.value.IsMap()) throw InputError(where, "a map", describe_node(e.value));
+  return MapReader(*doc_, e.value, child_path(key), where.line);
+}
+
+std::vector<MapReader> MapReader::maps(const std::string& key, bool optional) const {
+  if (optional && !has(key)) return {};
+  const Entry e = require(key, "a list of maps");
+  const Location where = location_of(child_path(key), e.key);
+  if (!e.value.IsSequence()) throw InputError(where, "a list of maps", describe_node(e.value));
+  std::vector<MapReader> out;
+  for (std::size_t k = 0; k < e.value.size(); ++k) {
+    const std::string path = child_path(key) + "[" + std::to_string(k) + "]";
+    out.emplace_back(*doc_, e.value[k], path, location_of(path, e.value[k]).line);
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, MapReader>> MapReader::named_maps(const std::string& key) const {
+  const MapReader names = map(key);
+  std::vector<std::pair<std::string, MapReader>> out;
+  for (auto it = names.node_.begin(); it != names.node_.end(); ++it) {
+    const std::string name = it->first.IsScalar() ? it->first.Scalar() : describe_node(it->first);
+    const std::string path = names.child_path(name);
+    out.emplace_back(name, MapReader(*doc_, it->second, path, location_of(path, it->first).line));
+  }
+  return out;
+}
+
+}  // namespace pb::io

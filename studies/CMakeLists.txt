@@ -1,0 +1,32 @@
+# Spreading studies: geometry, stages, bed analysis (depends on the core only).
+add_library(powderbed_studies spreading_geometry.cpp bed_fill.cpp)
+target_include_directories(powderbed_studies PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(powderbed_studies PUBLIC powderbed_core)
+
+# The spreading study (issue 6): bed analysis, config, cases and the sweep. It reuses the
+# five-point repose extractor of calibration/ and io/, and calibration links powderbed_studies,
+# so it is a library of its own. apps/ is added after this directory; a deferred call attaches
+# the library to the commands (powderbed_app_lib) once that target exists.
+add_library(powderbed_spreading bed_analysis.cpp spread_config.cpp spread_study.cpp)
+target_include_directories(powderbed_spreading PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(powderbed_spreading PUBLIC powderbed_studies powderbed_calibration powderbed_io
+                      nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX PRIVATE HDF5::HDF5)
+
+# MPI distribution of the cases across ranks is optional (Debian: libopenmpi-dev, openmpi-bin).
+option(POWDERBED_MPI "Distribute spreading cases over MPI ranks when MPI is found" ON)
+if(POWDERBED_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+endif()
+if(POWDERBED_MPI AND MPI_CXX_FOUND)
+  message(STATUS "PowderBed: MPI found, the spread command distributes cases over ranks")
+  target_compile_definitions(powderbed_spreading PRIVATE POWDERBED_WITH_MPI)
+  target_link_libraries(powderbed_spreading PUBLIC MPI::MPI_CXX)
+else()
+  message(STATUS "PowderBed: no MPI, the spread command runs its cases on one machine")
+endif()
+
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL cmake_language EVAL CODE [[
+  if(TARGET powderbed_app_lib)
+    target_link_libraries(powderbed_app_lib PUBLIC powderbed_spreading)
+  endif()
+]])

@@ -1,0 +1,389 @@
+#include "studies/spread_config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+#include "io/input_error.hpp"
+
+namespace pb::studies {
+
+using io::InputError;
+using io::Location;
+using io::MapReader;
+using io::Range;
+
+namespace {
+
+const char* const material_keys[] = {"density",          "youngs_modulus",         "poisson_ratio",
+                                     "restitution",      "sliding_friction",       "rolling_friction",
+                                     "cohesion_energy_density"};
+
+// The same schema as a scene's materials (io/scene.cpp).
+Material read_material(const std::string& name, const MapReader& m) {
+  m.allow_only({"density", "youngs_modulus", "poisson_ratio", "restitution", "sliding_friction",
+                "rolling_friction", "cohesion_energy_density", "cohesion_model"});
+  Material out;
+  out.name = name;
+  out.density = m.number("density", Range::positive());
+  out.youngs_modulus = m.number("youngs_modulus", Range::positive());
+  out.poisson_ratio = m.number("poisson_ratio", Range::half_open(0.0, 0.5));
+  out.restitution = m.number("restitution", Range::open_closed(0.0, 1.0));
+  out.sliding_friction = m.number("sliding_friction", Range::non_negative());
+  out.rolling_friction = m.number("rolling_friction", Range::non_negative());
+  out.cohesion_energy_density = m.number("cohesion_energy_density", Range::non_negative());
+  out.cohesion_model = m.choice("cohesion_model", {"sjkr", "sjkr2"}, "sjkr") == "sjkr2"
+                           ? CohesionModel::sjkr2
+                           : CohesionModel::sjkr;
+  return out;
+}
+
+std::string significant(double x) {
+  std::ostringstream s;
+  s.precision(4);
+  s << x;
+  std::string t = s.str();
+  std::replace(t.begin(), t.end(), '.', 'p');
+  std::replace(t.begin(), t.end(), '+', '_');
+  return t;
+}
+
+RestCriterion read_rest(const MapReader& m, const RestCriterion& fallback) {
+  m.allow_only({"rest_energy_per_particle", "rest_window_s", "max_time_s"});
+  RestCriterion r;
+  r.energy_per_particle = m.number_or("rest_energy_per_particle", fallback.energy_per_particle, Range::positive());
+  r.window = m.number_or("rest_window_s", fallback.window, Range::positive());
+  r.max_time = m.number_or("max_time_s", fallback.max_time, Range::positive());
+  if (!(r.max_time > r.window))
+    throw m.error("max_time_s", "a time above rest_window_s = " + io::format_number(r.window),
+                  io::format_number(r.max_time));
+  return r;
+}
+
+SpreadingGeometry read_geometry(const MapReader& root) {
+  SpreadingGeometry g;
+  if (!root.has("geometry")) return g;
+  const MapReader m = root.map("geometry");
+  if (m.has("layer_gap"))
+    throw m.error("layer_gap", "no layer_gap here: the layer gap is swept (sweep.layer_gaps_m)",
+                  describe_node(m.value("layer_gap")));
+  m.allow_only({"length_x", "width_y", "height_z", "accumulation_length", "zone_gap",
+                "deposition_length", "blade_width", "reservoir_depth", "accumulation_start",
+                "blade_start_clearance", "fillet_radius", "blade_overrun"});
+  const Range pos = Range::positive(), nonneg = Range::non_negative();
+  g.length_x = m.number_or("length_x", g.length_x, pos);
+  g.width_y = m.number_or("width_y", g.width_y, pos);
+  g.height_z = m.number_or("height_z", g.height_z, pos);
+  g.accumulation_length = m.number_or("accumulation_length", g.accumulation_length, pos);
+  g.zone_gap = m.number_or("zone_gap", g.zone_gap, pos);
+  g.deposition_length = m.number_or("deposition_length", g.deposition_length, pos);
+  g.blade_width = m.number_or("blade_width", g.blade_width, pos);
+  g.reservoir_depth = m.number_or("reservoir_depth", g.reservoir_depth, pos);
+  g.accumulation_start = m.number_or("accumulation_start", g.accumulation_start, pos);
+  g.blade_start_clearance = m.number_or("blade_start_clearance", g.blade_start_clearance, nonneg);
+  g.fillet_radius = m.number_or("fillet_radius", g.fillet_radius, nonneg);
+  g.blade_overrun = m.number_or("blade_overrun", g.blade_overrun, pos);
+  return g;
+}
+
+// validate_geometry's messages start with the offending field's name.
+void check_geometry(const MapReader& root, const SpreadingGeometry& g, const std::string& context) {
+  try {
+    validate_geometry(g);
+  } catch (const std::invalid_argument& e) {
+    const std::string message = e.what();
+    const std::string field = message.substr(0, message.find(' '));
+    const std::string key = field == "layer_gap" ? "sweep.layer_gaps_m" : "geometry." + field;
+    Location where = root.location(field == "layer_gap" ? "sweep" : "geometry");
+    where.key = key;
+    throw InputError(where, message + context);
+  }
+}
+
+std::vector<std::uint64_t> read_seeds(const MapReader& sweep) {
+  std::vector<std::uint64_t> seeds;
+  if (!sweep.has("seeds")) {
+    const std::uint64_t first = sweep.has("first_seed") ? sweep.unsigned_integer("first_seed") : 1;
+    for (std::uint64_t k = 0; k < 3; ++k) seeds.push_back(first + k);
+    return seeds;
+  }
+  const YAML::Node node = sweep.value("seeds");
+  if (node.IsSequence()) {
+    if (sweep.has("first_seed"))
+      throw sweep.error("first_seed", "no first_seed with a list of seeds", describe_node(sweep.value("first_seed")));
+    for (std::size_t k = 0; k < node.size(); ++k) {
+      std::uint64_t v = 0;
+      bool ok = node[k].IsScalar();
+      if (ok) {
+        try {
+          v = node[k].as<std::uint64_t>();
+        } catch (const YAML::Exception&) {
+          ok = false;
+        }
+      }
+      if (!ok || node[k].Scalar().find_first_not_of("0123456789") != std::string::npos)
+        throw InputError(sweep.location_of(sweep.child_path("seeds") + "[" + std::to_string(k) + "]", node[k]),
+                         "a non-negative integer seed", describe_node(node[k]));
+      if (std::find(seeds.begin(), seeds.end(), v) != seeds.end())
+        throw sweep.error("seeds", "distinct seeds", describe_node(node));
+      seeds.push_back(v);
+    }
+    if (seeds.empty()) throw sweep.error("seeds", "at least one seed", "an empty list");
+    return seeds;
+  }
+  const long long count = sweep.integer("seeds", 1, 1000);
+  const std::uint64_t first = sweep.has("first_seed") ? sweep.unsigned_integer("first_seed") : 1;
+  for (long long k = 0; k < count; ++k) seeds.push_back(first + static_cast<std::uint64_t>(k));
+  return seeds;
+}
+
+void check_distinct(const MapReader& m, const std::string& key, const std::vector<double>& v) {
+  for (std::size_t a = 0; a < v.size(); ++a)
+    for (std::size_t b = a + 1; b < v.size(); ++b)
+      if (v[a] == v[b]) throw m.error(key, "distinct values", describe_node(m.value(key)));
+}
+
+}  // namespace
+
+double SpreadConfig::mean_diameter() const {
+  double m = 0.0;
+  for (std::size_t k = 0; k < diameters.size(); ++k) m += number_fractions[k] * diameters[k];
+  return m;
+}
+
+std::string group_name(double blade_speed, double layer_gap) {
+  return "speed" + significant(blade_speed * 1e3) + "mm_s-gap" + significant(layer_gap * 1e6) + "um";
+}
+
+std::string case_name(double blade_speed, double layer_gap, std::uint64_t seed) {
+  return group_name(blade_speed, layer_gap) + "-seed" + std::to_string(seed);
+}
+
+std::vector<SpreadCase> SpreadConfig::cases() const {
+  std::vector<SpreadCase> out;
+  for (double u : blade_speeds)
+    for (double gap : layer_gaps)
+      for (std::uint64_t s : seeds) out.push_back({u, gap, s, case_name(u, gap, s), group_name(u, gap)});
+  return out;
+}
+
+SpreadingGeometry SpreadConfig::geometry_for(const SpreadCase& c) const {
+  SpreadingGeometry g = geometry;
+  g.layer_gap = c.layer_gap;
+  return g;
+}
+
+std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::string& dir) {
+  const std::string path = (std::filesystem::path(dir) / "summary.json").string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(Location{path, "--calibration", 0}, "cannot open the calibration summary");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(Location{path, "", 0}, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object() || !j.contains("parameters") || !j["parameters"].is_object())
+    throw InputError(Location{path, "parameters", 0},
+                     "an object of material parameters, e.g. {\"sliding_friction\": 0.7}",
+                     j.is_object() && j.contains("parameters") ? j["parameters"].type_name() : "nothing");
+  if (!doc.root.IsMap() || !doc.root["materials"].IsMap() || !doc.root["materials"]["powder"].IsMap())
+    throw InputError(Location{doc.file, "materials.powder", 0},
+                     "a materials.powder map for the calibration to set", "nothing");
+  std::string expected = "a material parameter (";
+  for (std::size_t k = 0; k < std::size(material_keys); ++k) expected += (k ? ", " : "") + std::string(material_keys[k]);
+  expected += ")";
+  std::vector<std::string> keys;
+  for (const auto& [key, value] : j["parameters"].items()) {
+    if (std::find(std::begin(material_keys), std::end(material_keys), key) == std::end(material_keys))
+      throw InputError(Location{path, "parameters." + key, 0}, expected, "'" + key + "'");
+    if (!value.is_number())
+      throw InputError(Location{path, "parameters." + key, 0}, "a number", value.dump());
+    const std::string assignment = "materials.powder." + key + "=" + io::format_number(value.get<double>());
+    doc.overridden_keys.push_back(io::apply_override(doc.root, assignment, path));
+    keys.push_back(key);
+  }
+  return keys;
+}
+
+SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
+  const MapReader root = MapReader::root(doc);
+  root.allow_only({"description", "materials", "distribution", "geometry", "timestep",
+                   "timestep_rayleigh_fraction", "skin", "max_overlap_fraction", "fill", "relax",
+                   "analysis", "output", "sweep"});
+  SpreadConfig c;
+  c.file = doc.file;
+  c.resolved_yaml = io::to_yaml_text(doc.root);
+  {
+    YAML::Node copy = YAML::Clone(doc.root);
+    copy.remove("sweep");
+    copy.remove("description");
+    c.case_yaml = io::to_yaml_text(copy);
+  }
+  if (root.has("description")) c.description = root.string("description");
+
+  // Materials: powder (required) and wall (optional).
+  const MapReader mats = root.map("materials");
+  mats.allow_only({"powder", "wall"});
+  c.powder = read_material("powder", mats.map("powder"));
+  if (mats.has("wall")) {
+    c.wall = read_material("wall", mats.map("wall"));
+    c.wall_is_powder = false;
+    if (c.wall.cohesion_model != c.powder.cohesion_model)
+      throw mats.map("wall").error("cohesion_model",
+                                   std::string("the powder's cohesion model (") + to_string(c.powder.cohesion_model) + ")",
+                                   to_string(c.wall.cohesion_model));
+  } else {
+    c.wall = c.powder;
+    c.wall.name = "wall";
+  }
+
+  // Size distribution.
+  const MapReader dist = root.map("distribution");
+  dist.allow_only({"diameters", "number_fractions"});
+  c.diameters = dist.numbers("diameters", Range::positive());
+  c.number_fractions = dist.numbers("number_fractions", Range::closed(0.0, 1.0));
+  if (c.number_fractions.size() != c.diameters.size())
+    throw dist.error("number_fractions", "one fraction per diameter (" + std::to_string(c.diameters.size()) + ")",
+                     describe_node(dist.value("number_fractions")));
+  const double sum = std::accumulate(c.number_fractions.begin(), c.number_fractions.end(), 0.0);
+  if (std::abs(sum - 1.0) > 1e-6)
+    throw dist.error("number_fractions", "fractions summing to 1", "a sum of " + io::format_number(sum));
+  const double d_min = *std::min_element(c.diameters.begin(), c.diameters.end());
+  const double d_max = *std::max_element(c.diameters.begin(), c.diameters.end());
+
+  c.geometry = read_geometry(root);
+
+  // Time step: exactly one of timestep / timestep_rayleigh_fraction, on the smallest particle.
+  const bool given = root.has("timestep"), fraction = root.has("timestep_rayleigh_fraction");
+  if (given == fraction)
+    throw root.error(given ? "timestep_rayleigh_fraction" : "timestep",
+                     "exactly one of timestep, timestep_rayleigh_fraction", given ? "both" : "nothing");
+  {
+    const std::string key = given ? "timestep" : "timestep_rayleigh_fraction";
+    const double v = root.number(key, Range::positive());
+    try {
+      c.timestep = choose_timestep(given ? v : 0.0, given ? 0.0 : v, 0.5 * d_min, c.powder);
+    } catch (const std::invalid_argument& e) {
+      throw root.error(key, e.what());
+    }
+  }
+  c.skin = root.number_or("skin", 0.0, Range::positive());
+  c.max_overlap_fraction = root.number_or("max_overlap_fraction", 0.3, Range::open_closed(0.0, 1.0));
+
+  // Fill.
+  {
+    const MapReader f = root.map("fill");
+    f.allow_only({"particles", "cloud_packing", "rest_energy_per_particle", "rest_window_s", "max_time_s"});
+    c.particles = static_cast<std::size_t>(f.integer("particles", 1, 10000000));
+    c.cloud_packing = f.number_or("cloud_packing", 0.30, Range::open_closed(0.0, 0.45));
+    RestCriterion defaults;
+    defaults.max_time = 0.05;
+    RestCriterion r;
+    r.energy_per_particle = f.number_or("rest_energy_per_particle", defaults.energy_per_particle, Range::positive());
+    r.window = f.number_or("rest_window_s", defaults.window, Range::positive());
+    r.max_time = f.number_or("max_time_s", defaults.max_time, Range::positive());
+    if (!(r.max_time > r.window))
+      throw f.error("max_time_s", "a time above rest_window_s = " + io::format_number(r.window), io::format_number(r.max_time));
+    c.fill_rest = r;
+    // The cloud must fit under the domain's top.
+    double mean_volume = 0.0;
+    for (std::size_t k = 0; k < c.diameters.size(); ++k)
+      mean_volume += c.number_fractions[k] * std::numbers::pi / 6.0 * std::pow(c.diameters[k], 3);
+    const double area = c.geometry.accumulation_length * c.geometry.width_y;
+    const double height = static_cast<double>(c.particles) * mean_volume / (c.cloud_packing * area);
+    if (height > c.geometry.height_z - d_max)
+      throw f.error("particles",
+                    "a cloud (" + io::format_number(height) + " m high at cloud_packing " +
+                        io::format_number(c.cloud_packing) + ") below the domain top height_z - largest diameter = " +
+                        io::format_number(c.geometry.height_z - d_max) + " m: fewer particles or a denser cloud",
+                    std::to_string(c.particles));
+  }
+  c.relax_rest = root.has("relax") ? read_rest(root.map("relax"), RestCriterion{}) : RestCriterion{};
+
+  // Analysis.
+  if (root.has("analysis")) {
+    const MapReader a = root.map("analysis");
+    a.allow_only({"sub_regions", "surface_cell_m", "heap_window_m", "heap_sample_distance_m",
+                  "heap_min_displacement_m", "steady_from_fraction", "steady_to_fraction", "heap_extractor"});
+    SpreadAnalysisSettings& s = c.analysis;
+    if (a.has("sub_regions")) s.sub_regions = static_cast<int>(a.integer("sub_regions", 1, 10000));
+    s.surface_cell = a.number_or("surface_cell_m", 0.0, Range::positive());
+    s.heap_window = a.number_or("heap_window_m", s.heap_window, Range::positive());
+    s.heap_sample_distance = a.number_or("heap_sample_distance_m", s.heap_sample_distance, Range::positive());
+    s.heap_min_displacement = a.number_or("heap_min_displacement_m", 0.0, Range::positive());
+    s.steady_from_fraction = a.number_or("steady_from_fraction", s.steady_from_fraction, Range::closed(0.0, 1.0));
+    s.steady_to_fraction = a.number_or("steady_to_fraction", s.steady_to_fraction, Range::closed(0.0, 1.0));
+    if (!(s.steady_to_fraction > s.steady_from_fraction))
+      throw a.error("steady_to_fraction", "a fraction above steady_from_fraction", io::format_number(s.steady_to_fraction));
+    if (a.has("heap_extractor")) {
+      const MapReader e = a.map("heap_extractor");
+      e.allow_only({"points", "band_low", "band_high", "resolution_m", "point_window_m"});
+      s.extractor.points = static_cast<int>(e.has("points") ? e.integer("points", 2, 100) : 5);
+      s.extractor.band_low = e.number_or("band_low", s.extractor.band_low, Range::half_open(0.0, 1.0));
+      s.extractor.band_high = e.number_or("band_high", s.extractor.band_high, Range::open_closed(0.0, 1.0));
+      if (!(s.extractor.band_high > s.extractor.band_low))
+        throw e.error("band_high", "a fraction above band_low", io::format_number(s.extractor.band_high));
+      s.extractor.resolution = e.number_or("resolution_m", 0.0, Range::positive());
+      s.extractor.point_window = e.number_or("point_window_m", 0.0, Range::positive());
+    }
+  }
+  if (!(c.analysis.heap_min_displacement > 0.0)) c.analysis.heap_min_displacement = c.mean_diameter();
+
+  if (root.has("output")) {
+    const MapReader o = root.map("output");
+    o.allow_only({"snapshot_interval_s"});
+    c.snapshot_interval = o.number_or("snapshot_interval_s", 0.0, Range::positive());
+  }
+
+  // Sweep.
+  const MapReader sweep = root.map("sweep");
+  sweep.allow_only({"blade_speeds_m_s", "layer_gaps_m", "seeds", "first_seed"});
+  c.blade_speeds = sweep.numbers("blade_speeds_m_s", Range::positive());
+  c.layer_gaps = sweep.numbers("layer_gaps_m", Range::positive());
+  check_distinct(sweep, "blade_speeds_m_s", c.blade_speeds);
+  check_distinct(sweep, "layer_gaps_m", c.layer_gaps);
+  c.seeds = read_seeds(sweep);
+
+  // Every case's geometry must be buildable.
+  for (double gap : c.layer_gaps) {
+    SpreadingGeometry g = c.geometry;
+    g.layer_gap = gap;
+    check_geometry(root, g, " (layer gap " + io::format_number(gap) + " m)");
+  }
+  // The periodic width must hold twice the neighbour cell (the engine's requirement).
+  const double skin = c.skin > 0.0 ? c.skin : 0.2 * d_min;
+  if (c.geometry.width_y < 2.0 * (d_max + skin)) {
+    Location where = root.location("geometry");
+    where.key = "geometry.width_y";
+    throw InputError(where, "a periodic width >= " + io::format_number(2.0 * (d_max + skin)) +
+                                " m (twice the largest diameter + skin)",
+                     io::format_number(c.geometry.width_y));
+  }
+  return c;
+}
+
+SpreadConfig load_spread_config(const std::string& path, const std::vector<std::string>& overrides,
+                                const std::string& calibration_dir) {
+  io::YamlDocument doc = io::load_yaml_file(path);
+  io::apply_overrides(doc, overrides);
+  std::vector<std::string> keys;
+  std::string source;
+  if (!calibration_dir.empty()) {
+    keys = apply_calibration(doc, calibration_dir);
+    source = (std::filesystem::path(calibration_dir) / "summary.json").string();
+  }
+  SpreadConfig c = parse_spread_config(doc);
+  c.calibration_source = source;
+  c.calibration_keys = keys;
+  return c;
+}
+
+}  // namespace pb::studies

@@ -1,0 +1,94 @@
+#pragma once
+// The spreading study's config file (YAML, SI units; schema in data/paper/spreading.yaml) and
+// the list of cases it defines: every (blade speed, layer gap, seed) is one case, one simulation.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "calibration/repose_extractor.hpp"
+#include "core/material.hpp"
+#include "core/timestep.hpp"
+#include "io/yaml_reader.hpp"
+#include "studies/spreading_geometry.hpp"
+
+namespace pb::studies {
+
+// "At rest": mean kinetic energy per particle below the threshold for the window (studies::settle).
+struct RestCriterion {
+  double energy_per_particle = 1e-16;  // J
+  double window = 1e-3;                // s
+  double max_time = 0.05;              // s; the stage stops there even if not at rest
+};
+
+struct SpreadAnalysisSettings {
+  int sub_regions = 15;
+  double surface_cell = 0.0;          // m; <= 0: a quarter of the smallest diameter
+  double heap_window = 800e-6;        // m ahead of the blade searched for the heap's surface
+  double heap_sample_distance = 25e-6;  // m of blade travel between heap samples
+  double heap_min_displacement = 0.0;   // m; <= 0: one mean diameter of the distribution
+  double steady_from_fraction = 0.5;  // the steady angle: blade front in this part of the
+  double steady_to_fraction = 1.0;    // accumulation zone (fractions of its length)
+  calibration::ReposeExtractorOptions extractor;  // points, bands, resolution, point window
+};
+
+struct SpreadCase {
+  double blade_speed = 0.0;  // m/s
+  double layer_gap = 0.0;    // m
+  std::uint64_t seed = 0;
+  std::string name;   // directory name under DIR/cases
+  std::string group;  // the (speed, gap) point it belongs to
+};
+
+struct SpreadConfig {
+  std::string file;
+  std::string calibration_source;  // DIR/summary.json whose parameters were applied, or ""
+  std::vector<std::string> calibration_keys;  // the parameters taken from it
+  std::string resolved_yaml;       // the config after --set and --calibration (rerun it)
+  std::string case_yaml;           // resolved_yaml without `sweep` and `description`: what a
+                                   // case's result depends on besides (speed, gap, seed)
+  std::string description;
+
+  Material powder;
+  Material wall;            // the blade, the tables and the floor
+  bool wall_is_powder = true;  // no `materials.wall`: the walls use the powder's material
+  std::vector<double> diameters;         // m
+  std::vector<double> number_fractions;  // sum to 1
+  SpreadingGeometry geometry;            // layer_gap is set per case
+
+  TimestepChoice timestep;
+  double skin = 0.0;  // m; <= 0: the engine's default (0.2 x smallest diameter)
+  double max_overlap_fraction = 0.3;
+
+  std::size_t particles = 4500;
+  double cloud_packing = 0.30;
+  RestCriterion fill_rest;
+  RestCriterion relax_rest;
+  SpreadAnalysisSettings analysis;
+  double snapshot_interval = 0.0;  // s of simulated time; 0: only the final state
+
+  std::vector<double> blade_speeds;  // m/s
+  std::vector<double> layer_gaps;    // m
+  std::vector<std::uint64_t> seeds;
+
+  double mean_diameter() const;  // number mean of the distribution
+  std::vector<SpreadCase> cases() const;  // speeds x gaps x seeds, in that nesting order
+  SpreadingGeometry geometry_for(const SpreadCase& c) const;
+};
+
+// "speed20mm_s-gap100um-seed1" (mm/s and um, up to 4 significant digits).
+std::string case_name(double blade_speed, double layer_gap, std::uint64_t seed);
+std::string group_name(double blade_speed, double layer_gap);
+
+// Reads the file, applies --set overrides, then the calibration (if calibration_dir is not empty:
+// its summary.json's `parameters` object, keys = material parameter names, set on
+// materials.powder and, when the walls share the powder's material, on the walls too).
+// Every mistake is a one-line pb::io::InputError.
+SpreadConfig load_spread_config(const std::string& path, const std::vector<std::string>& overrides = {},
+                                const std::string& calibration_dir = "");
+// The same from a parsed document (overrides and calibration already applied).
+SpreadConfig parse_spread_config(const io::YamlDocument& doc);
+
+// Applies DIR/summary.json's parameters to materials.powder of `doc`; returns the keys applied.
+std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::string& calibration_dir);
+
+}  // namespace pb::studies

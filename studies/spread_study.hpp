@@ -1,0 +1,73 @@
+#pragma once
+// The spreading study as data: a list of cases (blade speed x layer gap x seed), each its own
+// simulation writing its own result (DIR/cases/<name>/result.h5 and result.json, atomically);
+// the summary (DIR/summary.json) is aggregated from those files alone.
+//
+// A case: fill (the seeded cloud above the reservoir, settled until at rest), spread (the blade
+// from its parking place behind the reservoir across the deposition pocket at the set speed,
+// sampling the heap in front of it), relax (until at rest), then the analysis of bed_analysis.hpp.
+//
+// Cases run concurrently on one machine, each with its own share of the threads, and across
+// machines as MPI ranks when built with POWDERBED_WITH_MPI (each rank takes a fixed share of the
+// case list; DIR must be on a file system all ranks see). A case's result does not depend on
+// where or next to what it runs: the engine's sums are ordered per particle, so its result is
+// the same for any thread count (tests/test_spread_study.cpp checks 1 against 2 threads).
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "studies/spread_config.hpp"
+
+namespace pb::studies {
+
+struct CaseRunOptions {
+  int threads = 1;  // OpenMP threads of this case; <= 0: leave the current setting
+  bool quiet = false;
+  double progress_interval_s = 10.0;  // wall seconds between progress lines on stderr
+  std::string log_prefix;             // put before every line (e.g. the MPI rank)
+};
+
+// What a case's result depends on: the config without the sweep, and (speed, gap, seed).
+nlohmann::json case_key(const SpreadConfig& config, const SpreadCase& c);
+// DIR/cases/<name>
+std::string case_directory(const std::string& out_dir, const SpreadCase& c);
+// True when case_dir holds result.json and result.h5 of this case made with this config.
+bool case_finished(const SpreadConfig& config, const SpreadCase& c, const std::string& case_dir,
+                   std::string* reason = nullptr);
+
+// Runs one case and writes case_dir/result.h5 (the final state, /snapshots/NNNNNN at the set
+// cadence) and then case_dir/result.json; returns the JSON. Throws BlowUpError on a blow-up.
+nlohmann::json run_spread_case(const SpreadConfig& config, const SpreadCase& c,
+                               const std::string& case_dir, const CaseRunOptions& options = {});
+
+// The summary's `cases` from per-case results (result.json contents): one entry per
+// (speed, gap) in the config's order with the mean and sample standard deviation over the
+// seeds found. Pure: the tests feed it synthetic results.
+nlohmann::json aggregate_spread(const SpreadConfig& config, const std::vector<nlohmann::json>& results);
+// Reads the results of the config's finished cases under out_dir, writes out_dir/summary.json.
+nlohmann::json write_spread_summary(const SpreadConfig& config, const std::string& out_dir);
+
+struct SweepOptions {
+  std::string out_dir;
+  int threads = 0;  // threads of this process (rank); <= 0: OpenMP's default
+  int jobs = 0;     // cases at once; <= 0: as many as threads allow (one thread each at least)
+  bool quiet = false;
+  double progress_interval_s = 10.0;
+};
+
+struct SweepOutcome {
+  std::size_t cases = 0, ran = 0, skipped = 0;
+  std::vector<std::string> failures;  // "CASE: message"
+  int rank = 0, ranks = 1;
+  nlohmann::json summary;  // on rank 0
+};
+
+// Runs the unfinished cases of this rank's share, then (rank 0) writes the summary.
+SweepOutcome run_spread_sweep(const SpreadConfig& config, const SweepOptions& options);
+
+// Case order for scheduling: the most expensive first (blade travel time), ties by name.
+std::vector<SpreadCase> schedule_order(const SpreadConfig& config);
+// The rank that runs each case of schedule_order (greedy: the least loaded rank takes the next).
+std::vector<int> assign_ranks(const SpreadConfig& config, const std::vector<SpreadCase>& ordered, int ranks);
+
+}  // namespace pb::studies

@@ -1,0 +1,64 @@
+#pragma once
+// The recoater geometry of the paper's Table 1 and our reading of its Figure 1
+// (docs/spreading-geometry.md). x: spreading direction, y: periodic width, z: up.
+// z = 0 is the reservoir floor; the table surface is at z = reservoir_depth; the build plate of the
+// deposition pocket is one layer gap below the table; the blade's lower edge runs on the table level.
+#include <cstddef>
+#include <vector>
+
+#include "core/domain.hpp"
+#include "core/material.hpp"
+#include "core/walls.hpp"
+
+namespace pb::studies {
+
+struct SpreadingGeometry {
+  double length_x = 3250e-6;             // L_x
+  double width_y = 175e-6;               // L_y (periodic)
+  double height_z = 1125e-6;             // L_z
+  double accumulation_length = 1250e-6;  // L_acc, the reservoir pocket
+  double zone_gap = 150e-6;              // L_in, table between the zones
+  double deposition_length = 1250e-6;    // L_dep, the deposition pocket
+  double blade_width = 250e-6;           // W_blade
+  double layer_gap = 100e-6;             // H_layer: blade lower edge to build plate
+  // Our choices where Table 1 is silent:
+  double reservoir_depth = 250e-6;      // reservoir floor below the table surface
+  double accumulation_start = 300e-6;   // x where the reservoir begins (blade parks before it)
+  double blade_start_clearance = 25e-6; // gap between the parked blade and the reservoir edge
+  double fillet_radius = 10e-6;         // rounded edges of every block and of the blade
+  // How far the blade's leading face travels past the end of the deposition pocket before it
+  // stops. The default puts the blade's trailing face past the pocket (the whole pocket is
+  // swept) and its leading face 25 um short of the domain end: 300 + 1250 + 150 + 1250 + 300 =
+  // L_x with the blade parked 25 um before the reservoir.
+  double blade_overrun = 275e-6;
+};
+
+// Throws std::invalid_argument naming the first field that makes the layout impossible
+// (non-positive sizes, zones or blade travel outside the domain, a layer gap deeper than the table).
+void validate_geometry(const SpreadingGeometry& g);
+
+struct SpreadingLayout {
+  Domain domain;
+  std::vector<Wall> walls;
+  std::size_t blade = 0;  // index of the blade in walls
+  double table_height = 0.0;
+  double build_plate_height = 0.0;
+  double accumulation_begin = 0.0, accumulation_end = 0.0;
+  double deposition_begin = 0.0, deposition_end = 0.0;
+  double blade_front_start = 0.0;  // x of the blade's leading face when parked
+  double blade_front_stop = 0.0;   // x of the blade's leading face when it stops
+  double blade_bottom = 0.0;       // z of the blade's lower edge (= table_height)
+  double width_y = 0.0;            // periodic width
+};
+
+// Walls are solid rounded boxes (and two planes); `wall_material` indexes the materials.
+SpreadingLayout build_spreading_layout(const SpreadingGeometry& g, int wall_material);
+
+// The paper's Inconel 718 powder with the calibrated set (Table 2; mu_s 0.7, k 9e4 J/m3).
+Material paper_powder();
+
+// The paper's discrete size distribution: 13, 21, 28, 42 um at number fractions .2 .2 .5 .1.
+std::vector<double> paper_diameters();
+std::vector<double> paper_number_fractions();
+
+}  // namespace pb::studies

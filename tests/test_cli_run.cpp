@@ -1,0 +1,265 @@
+// `powderbed run` end to end: the real binary on a tiny scene, on broken scenes (exit 2, one line
+// on stderr, nothing written) and on a blow-up (exit 1); and the state file round trip.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "io/hdf5_writer.hpp"
+#include "io/json_writer.hpp"
+#include "io/scene.hpp"
+#include "io/yaml_reader.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* const tiny_scene = R"(# 20 particles dropped onto a floor
+materials:
+  powder:
+    density: 9187
+    youngs_modulus: 2.0e8
+    poisson_ratio: 0.3
+    restitution: 0.7
+    sliding_friction: 0.7
+    rolling_friction: 0.15
+    cohesion_energy_density: 9.0e4
+domain: {min: [0, 0, 0], max: [3.0e-4, 3.0e-4, 3.0e-4]}
+gravity: [0, 0, -9.81]
+timestep_rayleigh_fraction: 0.15
+duration: 2.0e-4
+walls:
+  - {type: plane, point: [0, 0, 0], normal: [0, 0, 1]}
+insert:
+  - count: 20
+    region: {min: [0, 0, 0], max: [3.0e-4, 3.0e-4, 2.0e-4]}
+    diameters: [2.0e-5, 3.0e-5]
+    number_fractions: [0.5, 0.5]
+    seed: 3
+    material: powder
+)";
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+// Suite names are lower case so that `ctest -R 'scene|cli'` selects them.
+class cli_run : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("pb_test_cli_" + std::to_string(getpid()) + "_" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return (dir_ / name).string();
+  }
+
+  // Runs `powderbed ARGS`; returns the exit code, with stdout and stderr kept in out_ / err_.
+  int run(const std::string& args) {
+    const std::string cmd = std::string("'") + POWDERBED_BINARY + "' " + args + " > '" +
+                            (dir_ / "stdout.txt").string() + "' 2> '" + (dir_ / "stderr.txt").string() + "'";
+    const int status = std::system(cmd.c_str());
+    out_ = read_text(dir_ / "stdout.txt");
+    err_ = read_text(dir_ / "stderr.txt");
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  fs::path dir_;
+  std::string out_, err_;
+};
+
+TEST_F(cli_run, TinySceneWritesStateAndSummary) {
+  const std::string scene = write("tiny.yaml", tiny_scene);
+  const fs::path out = dir_ / "results";
+  ASSERT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet --threads 1"), 0) << err_;
+  ASSERT_TRUE(fs::exists(out / "final.h5"));
+  ASSERT_TRUE(fs::exists(out / "summary.json"));
+  EXPECT_FALSE(fs::exists(out / "final.h5.tmp"));
+  EXPECT_FALSE(fs::exists(out / "summary.json.tmp"));
+  EXPECT_EQ(err_, "") << "--quiet and no warning for 15 % of T_R";
+  EXPECT_NE(out_.find("particles"), std::string::npos);
+  EXPECT_NE(out_.find((out / "final.h5").string()), std::string::npos);
+
+  const pb::io::ParticleState state = pb::io::read_particle_state((out / "final.h5").string());
+  ASSERT_EQ(state.size(), 20u);
+  EXPECT_EQ(state.position.size(), 20u);
+  EXPECT_EQ(state.velocity.size(), 20u);
+  EXPECT_EQ(state.angular_velocity.size(), 20u);
+  EXPECT_EQ(state.diameter.size(), 20u);
+  EXPECT_EQ(state.material.size(), 20u);
+  for (std::size_t k = 0; k < state.size(); ++k) {
+    EXPECT_EQ(state.id[k], static_cast<std::int64_t>(k));  // sorted by id
+    EXPECT_TRUE(state.diameter[k] == 2.0e-5 || state.diameter[k] == 3.0e-5);
+    EXPECT_EQ(state.material[k], 0);
+    EXPECT_TRUE(state.position[k].allFinite());
+  }
+  EXPECT_EQ(state.seeds, std::vector<std::uint64_t>{3});
+  EXPECT_FALSE(state.powderbed_version.empty());
+  EXPECT_FALSE(state.git_revision.empty());
+
+  const nlohmann::json s = pb::io::read_json_file((out / "summary.json").string());
+  const double dt = s["timestep_s"].get<double>();
+  const auto steps = s["steps"].get<std::int64_t>();
+  EXPECT_EQ(s["particles"].get<int>(), 20);
+  EXPECT_EQ(steps, static_cast<std::int64_t>(std::ceil(2.0e-4 / dt * (1.0 - 1e-12))));
+  EXPECT_NEAR(steps * dt, s["simulated_time_s"].get<double>(), 1e-9 * steps * dt);
+  EXPECT_NEAR(state.time_s, s["simulated_time_s"].get<double>(), 1e-15);
+  EXPECT_EQ(state.step, steps);
+  EXPECT_NEAR(dt / s["rayleigh_time_s"].get<double>(), 0.15, 1e-12);
+  EXPECT_EQ(s["threads"].get<int>(), 1);
+  EXPECT_EQ(s["removed_particles"].get<int>(), 0);
+  EXPECT_GE(s["kinetic_energy_J"].get<double>(), 0.0);
+  EXPECT_GE(s["wall_time_s"].get<double>(), 0.0);
+  EXPECT_GT(s["particle_steps_per_s"].get<double>(), 0.0);
+  EXPECT_EQ(s["cohesion_models"], nlohmann::json::array({"sjkr"}));
+  EXPECT_EQ(s["scene"].get<std::string>(), scene);
+  for (const char* key : {"max_overlap_ratio", "contacts_per_particle", "powderbed_version",
+                          "git_revision", "config"})
+    EXPECT_TRUE(s.contains(key)) << key;
+
+  // The stored config reruns: it parses to the same scene.
+  const auto again = pb::io::parse_scene(pb::io::parse_yaml_text(state.config, "stored config"));
+  EXPECT_EQ(again.insertions.at(0).count, 20u);
+  EXPECT_DOUBLE_EQ(again.settings.timestep, dt);
+}
+
+TEST_F(cli_run, OverridesReachTheRun) {
+  const std::string scene = write("tiny.yaml", tiny_scene);
+  const fs::path out = dir_ / "results";
+  ASSERT_EQ(run("run '" + scene + "' --out '" + out.string() +
+                "' --quiet --threads 1 --set duration=1e-4 --set 'insert[0].count=5'"),
+            0)
+      << err_;
+  const nlohmann::json s = pb::io::read_json_file((out / "summary.json").string());
+  EXPECT_EQ(s["particles"].get<int>(), 5);
+  EXPECT_NEAR(s["simulated_time_s"].get<double>(), 1e-4, 1e-6);
+  EXPECT_EQ(s["overrides"].size(), 2u);
+}
+
+TEST_F(cli_run, BrokenSceneExits2WithOneLineAndWritesNothing) {
+  std::string text = tiny_scene;
+  text.replace(text.find("poisson_ratio: 0.3"), 18, "poisson_ratio: 0.5");
+  const std::string scene = write("broken.yaml", text);
+  const fs::path out = dir_ / "never";
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out.string() + "'"), 2);
+  const auto lines = lines_of(err_);
+  ASSERT_EQ(lines.size(), 1u) << err_;
+  EXPECT_EQ(lines[0].rfind("powderbed: error: ", 0), 0u) << lines[0];
+  EXPECT_NE(lines[0].find(scene + ":6: materials.powder.poisson_ratio: "), std::string::npos) << lines[0];
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(cli_run, BrokenSceneLeavesExistingResultsUntouched) {
+  const fs::path out = dir_ / "results";
+  fs::create_directories(out);
+  std::ofstream(out / "summary.json") << "{\"previous\": true}\n";
+  const auto before = fs::last_write_time(out / "summary.json");
+  std::string text = tiny_scene;
+  text.replace(text.find("count: 20"), 9, "count: 0");
+  const std::string scene = write("broken.yaml", text);
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out.string() + "'"), 2);
+  EXPECT_NE(err_.find("insert[0].count"), std::string::npos) << err_;
+  EXPECT_EQ(read_text(out / "summary.json"), "{\"previous\": true}\n");
+  EXPECT_EQ(fs::last_write_time(out / "summary.json"), before);
+  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 1);
+}
+
+TEST_F(cli_run, BadOverrideAndCommandLineErrorsExit2) {
+  const std::string scene = write("tiny.yaml", tiny_scene);
+  const fs::path out = dir_ / "never";
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --set materials.steel.density=1"), 2);
+  EXPECT_EQ(lines_of(err_).size(), 1u) << err_;
+  EXPECT_NE(err_.find("materials.steel"), std::string::npos) << err_;
+  EXPECT_EQ(run("run '" + scene + "'"), 2);  // no --out
+  EXPECT_EQ(lines_of(err_).size(), 1u) << err_;
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --frobnicate"), 2);
+  EXPECT_EQ(run("run '" + (dir_ / "missing.yaml").string() + "' --out '" + out.string() + "'"), 2);
+  EXPECT_NE(err_.find("missing.yaml"), std::string::npos) << err_;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(run("--version"), 0);
+  EXPECT_NE(out_.find("powderbed"), std::string::npos);
+}
+
+TEST_F(cli_run, InitialBlowUpExits1BeforeWriting) {
+  std::string text = tiny_scene;
+  text.replace(text.find("insert:"), std::string::npos,
+               "particles:\n"
+               "  - {diameter: 3.0e-5, position: [1.0e-4, 1.0e-4, 1.0e-4], material: powder}\n"
+               "  - {diameter: 3.0e-5, position: [1.1e-4, 1.0e-4, 1.0e-4], material: powder}\n");
+  const std::string scene = write("overlap.yaml", text);
+  const fs::path out = dir_ / "never";
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet"), 1);
+  const auto lines = lines_of(err_);
+  ASSERT_EQ(lines.size(), 1u) << err_;
+  EXPECT_NE(lines[0].find("blow-up"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find("particle 0"), std::string::npos) << lines[0];
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(cli_state_file, RoundTripIncludingAnEmptyState) {
+  const fs::path dir = fs::temp_directory_path() / ("pb_test_state_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  pb::io::ParticleState s;
+  s.time_s = 1.5e-3;
+  s.timestep_s = 4e-8;
+  s.step = 37500;
+  s.powderbed_version = "0.1.0";
+  s.git_revision = "abc1234";
+  s.config = "duration: 1.5e-3\nname: \"caf\xc3\xa9\"\n";
+  const std::string empty = (dir / "empty.h5").string();
+  pb::io::write_particle_state(empty, s);
+  const auto e = pb::io::read_particle_state(empty);
+  EXPECT_EQ(e.size(), 0u);
+  EXPECT_TRUE(e.seeds.empty());
+  EXPECT_EQ(e.config, s.config);
+  EXPECT_EQ(e.step, 37500);
+
+  for (int k = 0; k < 3; ++k) {
+    s.position.push_back(pb::Vec3(k, 2.0 * k, 3.0 * k));
+    s.velocity.push_back(pb::Vec3(-k, 0.5, 0.25));
+    s.angular_velocity.push_back(pb::Vec3(0, 0, k));
+    s.diameter.push_back(1e-5 * (k + 1));
+    s.id.push_back(10 + k);
+    s.material.push_back(k % 2);
+  }
+  s.seeds = {1, 18446744073709551615ull};
+  const std::string full = (dir / "full.h5").string();
+  pb::io::write_particle_state(full, s);
+  const auto r = pb::io::read_particle_state(full);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r.position[2], pb::Vec3(2, 4, 6));
+  EXPECT_EQ(r.velocity[1], pb::Vec3(-1, 0.5, 0.25));
+  EXPECT_EQ(r.angular_velocity[2], pb::Vec3(0, 0, 2));
+  EXPECT_EQ(r.diameter, s.diameter);
+  EXPECT_EQ(r.id, s.id);
+  EXPECT_EQ(r.material, s.material);
+  EXPECT_EQ(r.seeds, s.seeds);
+  EXPECT_EQ(r.git_revision, "abc1234");
+  EXPECT_DOUBLE_EQ(r.time_s, 1.5e-3);
+  EXPECT_FALSE(fs::exists(full + ".tmp"));
+  EXPECT_THROW(pb::io::read_particle_state((dir / "missing.h5").string()), std::runtime_error);
+  fs::remove_all(dir);
+}
+
+}  // namespace
