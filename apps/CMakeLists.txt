@@ -12,3 +12,8 @@ endif()
 add_executable(powderbed main.cpp)
 target_link_libraries(powderbed PRIVATE powderbed_app_lib)
 set_target_properties(powderbed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# The virtual calibration experiments (apps/cmd_repose.cpp, apps/cmd_slip.cpp).
+if(TARGET powderbed_calibration)
+  target_link_libraries(powderbed_app_lib PUBLIC powderbed_calibration)
+endif()

@@ -6,7 +6,9 @@
 #include <iostream>
 #include <string>
 
+#include "apps/calibration_commands.hpp"
 #include "apps/commands.hpp"
+#include "apps/spread_command.hpp"
 #include "core/simulation.hpp"
 #include "io/input_error.hpp"
 #include "io/version.hpp"
@@ -33,6 +35,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   pb::app::add_run_command(app);
   pb::app::add_bench_command(app);
+  pb::app::add_spread_command(app);
+  pb::app::add_repose_command(app);
+  pb::app::add_slip_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version

@@ -15,11 +15,10 @@ namespace {
 constexpr double degree = std::numbers::pi / 180.0;
 }
 
-SettleOutcome settle_simulation(Simulation& sim, const SettleSpec& spec,
-                                const std::function<void(double, double, std::size_t)>& progress) {
+SettleOutcome settle_simulation(Simulation& sim, const SettleSpec& spec, const ProgressFn& progress) {
   const auto r = studies::settle(sim, spec.rest_energy_per_particle, spec.rest_window, spec.max_time,
                                  [&](const studies::SettleResult& s) {
-                                   if (progress) progress(s.time, s.kinetic_energy_per_particle, sim.particles().size());
+                                   if (progress) progress(sim, s.time, s.kinetic_energy_per_particle);
                                  });
   return {r.settled, r.time, r.kinetic_energy_per_particle};
 }
@@ -54,6 +53,23 @@ AxisymmetricRegion cloud_region(const PowderSpec& powder, const ReposeSetup& s, 
 }
 
 }  // namespace
+
+ReposeAngle measure_pile(const Simulation& sim, double R, const ReposeExtractorOptions& options,
+                         std::size_t* pile_particles) {
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  const Particles& P = sim.particles();
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (P.position[i].z() > 0.0 && std::hypot(P.position[i].x(), P.position[i].y()) <= R + P.radius[i]) {
+      x.push_back(P.position[i]);
+      r.push_back(P.radius[i]);
+    }
+  if (pile_particles) *pile_particles = x.size();
+  ReposeExtractorOptions ex = options;
+  ex.axis = Vec3::Zero();
+  ex.base_height = 0.0;
+  return extract_repose_angle(x, r, ex);
+}
 
 std::size_t repose_particle_count(const PowderSpec& powder, const ReposeSetup& s) {
   if (s.cloud.particle_count > 0) return s.cloud.particle_count;
@@ -107,20 +123,7 @@ ReposeResult run_repose(const PowderSpec& powder, const ReposeSetup& setup, std:
   out.steps = sim->step_count();
   out.timestep = dt;
 
-  // The pile: particles whose centre is above the base surface.
-  std::vector<Vec3> x;
-  std::vector<double> r;
-  const Particles& P = sim->particles();
-  for (std::size_t i = 0; i < P.size(); ++i)
-    if (P.position[i].z() > 0.0 && std::hypot(P.position[i].x(), P.position[i].y()) <= R + P.radius[i]) {
-      x.push_back(P.position[i]);
-      r.push_back(P.radius[i]);
-    }
-  out.particles = x.size();
-  ReposeExtractorOptions ex = setup.extractor;
-  ex.axis = Vec3::Zero();
-  ex.base_height = 0.0;
-  out.extraction = extract_repose_angle(x, r, ex);
+  out.extraction = measure_pile(*sim, R, setup.extractor, &out.particles);
   out.angle_valid = out.extraction.valid;
   out.angle_deg = out.extraction.mean_deg;
   out.spread_deg = out.extraction.spread_deg;

@@ -31,9 +31,11 @@ struct SettleOutcome {
 };
 
 // Runs `sim` until at rest per `spec` (studies::settle).
-SettleOutcome settle_simulation(Simulation& sim, const SettleSpec& spec,
-                                const std::function<void(double time, double ke_per_particle,
-                                                         std::size_t particles)>& progress = {});
+// Called at every settle check (and after every slip trial) with the simulation, the simulated
+// time since the experiment's settling began and the mean kinetic energy per particle (J).
+using ProgressFn = std::function<void(const Simulation& sim, double time, double ke_per_particle)>;
+
+SettleOutcome settle_simulation(Simulation& sim, const SettleSpec& spec, const ProgressFn& progress = {});
 
 struct ReposeCloud {
   enum class Shape { cone, cylinder } shape = Shape::cone;
@@ -77,6 +79,11 @@ struct ReposeResult {
   std::shared_ptr<Simulation> final_state;  // the settled pile
 };
 
+// The angle of the pile in `sim` (base: a disk of `base_radius` at z = 0 centred on the z axis):
+// the particles whose centre is above the base surface, through extract_repose_angle.
+ReposeAngle measure_pile(const Simulation& sim, double base_radius, const ReposeExtractorOptions& options,
+                         std::size_t* pile_particles = nullptr);
+
 // Number of particles and the cloud region for a setup (what run_repose inserts).
 std::size_t repose_particle_count(const PowderSpec& powder, const ReposeSetup& setup);
 
@@ -86,7 +93,6 @@ void validate(const ReposeSetup& setup);
 // Deterministic for a given (powder, setup, seed) and any thread count: the cloud depends only on
 // the seed, the distribution and the geometry (not on the materials), so a calibration sees
 // common random numbers. Throws BlowUpError if the run blows up.
-using ProgressFn = std::function<void(double time, double ke_per_particle, std::size_t particles)>;
 ReposeResult run_repose(const PowderSpec& powder, const ReposeSetup& setup, std::uint64_t seed,
                         const ProgressFn& progress = {});
 

@@ -27,7 +27,7 @@ double window_mean(const std::vector<double>& h, long lo, long hi) {
 
 DirectionAngle one_direction(const std::vector<Vec3>& x, const std::vector<double>& r,
                              const ReposeExtractorOptions& o, double azimuth, double resolution,
-                             double window, double strip) {
+                             double window, double strip, double min_span) {
   DirectionAngle out;
   out.azimuth_deg = azimuth / degree;
   const double ux = std::cos(azimuth), uy = std::sin(azimuth);
@@ -78,8 +78,8 @@ DirectionAngle one_direction(const std::vector<Vec3>& x, const std::vector<doubl
   out.top_height = smooth[k_top];
   out.toe_height = smooth[k_toe];
   const double span = out.top_height - out.toe_height;
-  if (!(span > 0.0) || k_toe <= k_top) {
-    out.problem = "no slope: the profile does not fall from the top";
+  if (!(span > min_span) || k_toe <= k_top) {
+    out.problem = "no slope: the profile falls by less than min_height_diameters from its top";
     return out;
   }
   const double z_high = out.toe_height + o.band_high * span;
@@ -157,7 +157,8 @@ ReposeAngle extract_repose_angle(const std::vector<Vec3>& positions, const std::
   std::vector<double> valid;
   for (int k = 0; k < o.directions; ++k) {
     const double az = (o.first_direction_deg + 360.0 * k / o.directions) * degree;
-    out.directions.push_back(one_direction(positions, radii, o, az, resolution, window, mean_d));
+    out.directions.push_back(one_direction(positions, radii, o, az, resolution, window, mean_d,
+                                                 o.min_height_diameters * mean_d));
     const DirectionAngle& d = out.directions.back();
     if (d.valid)
       valid.push_back(d.angle_deg);

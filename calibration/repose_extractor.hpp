@@ -33,6 +33,7 @@ struct ReposeExtractorOptions {
   double band_high = 0.85;  // and its upper end
   double resolution = 0.0;    // m; <= 0: a tenth of the mean diameter
   double point_window = 0.0;  // m; <= 0: one mean diameter
+  double min_height_diameters = 2.0;  // top-to-toe height below this many mean diameters: no slope
 };
 
 struct SurfacePoint {

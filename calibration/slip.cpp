@@ -237,7 +237,7 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
         simulated += t.time;
         steps += last->step_count() - sim->step_count();
         (t.slipped ? hi : lo) = mid;
-        if (progress) progress(simulated, 0.0, sim->particles().size());
+        if (progress) progress(*last, simulated, last->kinetic_energy() / std::max<std::size_t>(1, last->particles().size()));
       }
       out.found = true;
       out.angle_deg = 0.5 * (lo + hi);
@@ -280,7 +280,7 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
       } else {
         above_since = -1.0;
       }
-      if (progress) progress(t - t0, 0.0, ramp->particles().size());
+      if (progress) progress(*ramp, simulated + t - t0, ramp->kinetic_energy() / std::max<std::size_t>(1, ramp->particles().size()));
       if (out.found && displaced) break;
     }
     if (!out.found) {

@@ -110,7 +110,7 @@ void Simulation::compute_forces(bool update_history, double final_kick) {
   const std::vector<Wall>& walls = walls_;
   WorstOverlap worst;
 
-#pragma omp parallel
+#pragma omp parallel if (n >= settings_.min_particles_for_threads)
   {
     WorstOverlap mine;
     // Pass 1: every pair once, grouped by its lower index; the force on the partner is stored.

@@ -34,7 +34,7 @@ double effective_shear_modulus(const Material& a, const Material& b) {
 ContactParameters particle_pair_parameters(const Material& a, const Material& b) {
   if (a.cohesion_model != b.cohesion_model)
     throw std::invalid_argument("materials '" + a.name + "' and '" + b.name +
-                                "' use different cohesion models");
+                                "' use different cohesion models; particles in contact need one");
   ContactParameters p;
   p.effective_youngs_modulus = effective_youngs_modulus(a, b);
   p.effective_shear_modulus = effective_shear_modulus(a, b);
@@ -64,9 +64,13 @@ ContactTable::ContactTable(const std::vector<Material>& materials,
                            const std::vector<int>& wall_materials)
     : count_(static_cast<int>(materials.size())) {
   pairs_.resize(static_cast<size_t>(count_) * count_);
+  // Pairs whose cohesion models differ cannot be tabulated; they stay empty and the engine
+  // refuses particles of both materials in one simulation (a wall may use another model).
   for (int a = 0; a < count_; ++a)
     for (int b = 0; b < count_; ++b)
-      pairs_[a * count_ + b] = particle_pair_parameters(materials[a], materials[b]);
+      if (materials[a].cohesion_model == materials[b].cohesion_model && !materials[a].rigid &&
+          !materials[b].rigid)
+        pairs_[a * count_ + b] = particle_pair_parameters(materials[a], materials[b]);
   walls_.resize(wall_materials.size() * count_);
   for (size_t w = 0; w < wall_materials.size(); ++w)
     for (int a = 0; a < count_; ++a)

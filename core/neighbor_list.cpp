@@ -16,6 +16,14 @@ int CellGrid::cell_of(const Vec3& x) const {
   return (c[2] * cells[1] + c[1]) * cells[0] + c[0];
 }
 
+int short_periodic_axis(const Domain& domain, double largest_radius, double skin) {
+  const double cell = neighbour_cell_size(largest_radius, skin);
+  const Vec3 L = domain.length();
+  for (int a = 0; a < 3; ++a)
+    if (domain.periodic[a] && L[a] < 2.0 * cell) return a;
+  return -1;
+}
+
 CellGrid make_cell_grid(const Domain& domain, double min_cell_size) {
   CellGrid g;
   g.origin = domain.min;
@@ -96,7 +104,8 @@ void collect_old_pairs(const ContactLists& old, const std::vector<std::int64_t>&
 void build_contact_lists(const Particles& P, const Domain& domain, const CellGrid& grid,
                          const std::vector<Wall>& walls, const std::vector<Vec3>& wall_offsets,
                          double skin, const ContactLists& old,
-                         const std::vector<std::int64_t>& old_to_new, ContactLists& out) {
+                         const std::vector<std::int64_t>& old_to_new, ContactLists& out,
+                         int threads) {
   const std::size_t n = P.size();
   // Bin particles into cells (counting sort keeps index order inside a cell).
   const int n_cells = grid.count();
@@ -118,7 +127,6 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
 
   // Each thread builds the pairs of a contiguous range of first particles; the concatenation
   // is independent of the thread count.
-  const int threads = omp_get_max_threads();
   std::vector<std::vector<std::uint32_t>> partners(threads);
   std::vector<std::vector<Vec3>> springs(threads);
   std::vector<std::vector<std::uint8_t>> touching(threads);

@@ -41,6 +41,16 @@ struct CellGrid {
   int count() const { return cells[0] * cells[1] * cells[2]; }
 };
 
+// The skin used when none is given: 0.2 of the smallest diameter.
+inline double default_skin(double smallest_radius) { return 0.4 * smallest_radius; }
+
+// Neighbour cell edge: the largest pair cutoff, 2 R_max + skin.
+inline double neighbour_cell_size(double largest_radius, double skin) { return 2.0 * largest_radius + skin; }
+
+// The shortest periodic length the lists support (minimum image needs L >= 2 cells); 0 if fine.
+// Returns the axis (0..2) that is too short, or -1.
+int short_periodic_axis(const Domain& domain, double largest_radius, double skin);
+
 // Grid covering the domain with cells no smaller than min_cell_size.
 CellGrid make_cell_grid(const Domain& domain, double min_cell_size);
 
@@ -50,6 +60,7 @@ CellGrid make_cell_grid(const Domain& domain, double min_cell_size);
 void build_contact_lists(const Particles& particles, const Domain& domain, const CellGrid& grid,
                          const std::vector<Wall>& walls, const std::vector<Vec3>& wall_offsets,
                          double skin, const ContactLists& old,
-                         const std::vector<std::int64_t>& old_to_new, ContactLists& out);
+                         const std::vector<std::int64_t>& old_to_new, ContactLists& out,
+                         int threads);
 
 }  // namespace pb

@@ -37,6 +37,7 @@ Simulation::Simulation(std::vector<Material> materials, std::vector<Wall> walls,
   }
   table_ = ContactTable(materials_, wall_materials);
   wall_base_.assign(walls_.size(), Vec3::Zero());
+  material_in_use_.assign(materials_.size(), false);
 }
 
 std::int64_t Simulation::add_particle(const Vec3& position, double diameter, int material,
@@ -44,6 +45,10 @@ std::int64_t Simulation::add_particle(const Vec3& position, double diameter, int
   if (material < 0 || material >= static_cast<int>(materials_.size()))
     throw std::invalid_argument("particle has an unknown material");
   if (materials_[material].rigid) throw std::invalid_argument("a rigid material cannot be a particle");
+  for (std::size_t used = 0; used < materials_.size(); ++used)
+    if (material_in_use_[used] && materials_[used].cohesion_model != materials_[material].cohesion_model)
+      (void)particle_pair_parameters(materials_[used], materials_[material]);  // throws, names both
+  material_in_use_[material] = true;
   needs_rebuild_ = true;
   prepared_ = false;
   return particles_.add(position, diameter, materials_[material].density, material, velocity, spin);
@@ -64,7 +69,7 @@ void Simulation::prepare() {
   if (settings_.skin <= 0.0) {
     double r_min = std::numeric_limits<double>::infinity();
     for (double x : particles_.radius) r_min = std::min(r_min, x);
-    if (std::isfinite(r_min)) settings_.skin = 0.4 * r_min;  // 0.2 of the smallest diameter
+    if (std::isfinite(r_min)) settings_.skin = default_skin(r_min);
   }
   rebuild();
   compute_forces(false);  // like LIGGGHTS setup: no history increment
@@ -85,15 +90,13 @@ void Simulation::rebuild() {
 
   const double r_max = max_cutoff_radius();
   if (grid_radius_ != r_max || grid_.count() == 1) {
-    const double cell = 2.0 * r_max + settings_.skin;
-    const Vec3 L = settings_.domain.length();
-    for (int a = 0; a < 3; ++a)
-      if (settings_.domain.periodic[a] && L[a] < 2.0 * cell) {
-        std::ostringstream msg;
-        msg << "periodic length " << L[a] << " m along axis " << a
-            << " is shorter than twice the neighbour cutoff " << cell << " m";
-        throw std::invalid_argument(msg.str());
-      }
+    const double cell = neighbour_cell_size(r_max, settings_.skin);
+    if (const int a = short_periodic_axis(settings_.domain, r_max, settings_.skin); a >= 0) {
+      std::ostringstream msg;
+      msg << "periodic length " << settings_.domain.length()[a] << " m along axis " << a
+          << " is shorter than twice the neighbour cell " << cell << " m";
+      throw std::invalid_argument(msg.str());
+    }
     grid_ = make_cell_grid(settings_.domain, cell);
     grid_radius_ = r_max;
   }
@@ -115,8 +118,10 @@ void Simulation::rebuild() {
   std::vector<Vec3> offsets(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) offsets[w] = wall_offset(w);
   ContactLists fresh;
+  const int threads =
+      particles_.size() >= settings_.min_particles_for_threads ? omp_get_max_threads() : 1;
   build_contact_lists(particles_, settings_.domain, grid_, walls_, offsets, settings_.skin, lists_,
-                      old_to_new, fresh);
+                      old_to_new, fresh, threads);
   lists_ = std::move(fresh);
   position_at_build_ = particles_.position;
   wall_offset_at_build_ = offsets;
@@ -145,7 +150,8 @@ void Simulation::step() {
   const double dt = settings_.timestep, half = 0.5 * dt;
   double max_disp2 = 0.0;
   bool finite = true;
-#pragma omp parallel for schedule(static) reduction(max : max_disp2) reduction(&& : finite)
+#pragma omp parallel for schedule(static) reduction(max : max_disp2) reduction(&& : finite) \
+    if (n >= settings_.min_particles_for_threads)
   for (std::size_t i = 0; i < n; ++i) {
     P.velocity[i] += half * P.inverse_mass[i] * P.force[i];
     P.position[i] += dt * P.velocity[i];

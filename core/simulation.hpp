@@ -33,6 +33,8 @@ struct SimulationSettings {
   double skin = 0.0;                  // m; <= 0 picks 0.2 x smallest diameter
   double max_overlap_fraction = 0.3;  // of the smaller radius; above it the run stops
   int sort_interval = 20;             // rebuilds between spatial sorts of the particles; 0: never
+  // Below this many particles a step runs on one thread: starting threads costs more than it saves.
+  std::size_t min_particles_for_threads = 1000;
 };
 
 // A run that blew up: NaN or an overlap beyond the limit.
@@ -97,7 +99,8 @@ class Simulation {
 
   std::vector<Material> materials_;
   std::vector<Wall> walls_;
-  std::vector<Vec3> wall_base_;  // displacement accumulated before the current motion began
+  std::vector<Vec3> wall_base_;
+  std::vector<bool> material_in_use_;  // by at least one particle  // displacement accumulated before the current motion began
   SimulationSettings settings_;
   ContactTable table_;
   Particles particles_;

@@ -143,11 +143,10 @@ TimestepChoice read_timestep(const MapReader& root, const SceneConfig& scene, co
 // The engine refuses a periodic length shorter than twice its neighbour cell.
 void check_periodic_lengths(const MapReader& root, const SimulationSettings& settings,
                             const SizeRange& s) {
-  const double skin = settings.skin > 0.0 ? settings.skin : 0.4 * s.smallest_radius;
-  const double cell = 2.0 * s.largest_radius + skin;
+  const double skin = settings.skin > 0.0 ? settings.skin : default_skin(s.smallest_radius);
+  const double cell = neighbour_cell_size(s.largest_radius, skin);
   const Domain& d = settings.domain;
-  for (int a = 0; a < 3; ++a)
-    if (d.periodic[a] && d.length()[a] < 2.0 * cell)
+  if (const int a = short_periodic_axis(d, s.largest_radius, skin); a >= 0)
       throw InputError(root.map("domain").location("periodic"),
                        "a periodic length >= " + format_number(2.0 * cell) + " m along axis " +
                            "xyz"[a] + " (twice the neighbour cell: largest diameter + skin)",

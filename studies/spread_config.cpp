@@ -19,6 +19,7 @@ using io::InputError;
 using io::Location;
 using io::MapReader;
 using io::Range;
+using io::describe_node;
 
 namespace {
 

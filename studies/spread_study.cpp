@@ -59,7 +59,6 @@ std::string format(const char* fmt, ...) {
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
 // ---------------------------------------------------------------- particle arrays
 
@@ -316,7 +315,9 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
   const double blade_start = layout.blade_front_start;
   auto blade_front = [&] { return blade_start + sim.wall_offset(layout.blade).x(); };
   SnapshotRecorder snaps(cfg.snapshot_interval);
+  const char* stage = "fill";
 
+  auto body = [&]() -> json {
   // ---- fill
   FillSettings fill;
   fill.count = cfg.particles;
@@ -344,6 +345,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
   for (std::size_t i = 0; i < filled.id.size(); ++i) start_x[filled.id[i]] = filled.position[i].x();
 
   // ---- spread
+  stage = "spread";
   const double speed = c.blade_speed;
   const double travel = layout.blade_front_stop - layout.blade_front_start;
   const double duration = travel / speed;
@@ -390,6 +392,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     const StageStats spread_stats = clock.finish(sim, true);
 
     // ---- relax
+    stage = "relax";
     const StageStats relax_stats = settle_stage(sim, cfg.relax_rest, "relax", c, o, snaps, blade_front());
     if (!relax_stats.settled)
       log_line(o, format("%s: warning: the bed did not come to rest within %.3g s after the blade stopped",
@@ -519,6 +522,42 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     result["particle_steps_per_s"] = wall > 0.0 ? total_particle_steps / wall : 0.0;
     io::write_json_file((fs::path(case_dir) / "result.json").string(), result);
     return result;
+  }
+  };
+
+  try {
+    return body();
+  } catch (const BlowUpError& e) {
+    // Keep the state for inspection and name the wall involved.
+    std::string where;
+    const Particles& P = sim.particles();
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      if (P.id[i] != e.particle_a) continue;
+      const Vec3 x = P.position[i];
+      where = format(" (particle %lld: d = %.3g um at x = %.4g, z = %.4g um", static_cast<long long>(e.particle_a),
+                     2e6 * P.radius[i], 1e6 * x.x(), 1e6 * x.z());
+      if (e.particle_b < 0) {
+        double worst = 0.0;
+        std::string wall;
+        for (std::size_t w = 0; w < sim.walls().size(); ++w) {
+          const double overlap = P.radius[i] - wall_proximity(sim.walls()[w], sim.wall_offset(w), x).distance;
+          if (overlap > worst) {
+            worst = overlap;
+            wall = sim.walls()[w].name;
+          }
+        }
+        if (!wall.empty()) where += ", wall '" + wall + "'";
+      }
+      where += format("; blade front at x = %.4g um, stage %s)", 1e6 * blade_front(), stage);
+    }
+    try {
+      fs::create_directories(case_dir);
+      io::write_particle_state((fs::path(case_dir) / "blowup.h5").string(),
+                               io::capture_state(sim, cfg.resolved_yaml, {c.seed}));
+      where += "; state in " + (fs::path(case_dir) / "blowup.h5").string();
+    } catch (const std::exception&) {
+    }
+    throw BlowUpError(e.what() + where, e.particle_a, e.particle_b, e.step, e.time);
   }
 }
 

@@ -266,6 +266,7 @@ FinalState pour(int threads) {
   s.domain.periodic = {true, true, false};
   s.timestep = 4e-8;
   s.sort_interval = 2;
+  s.min_particles_for_threads = 0;  // both thread counts must really run threaded
   pb::Wall floor;
   floor.name = "floor";
   floor.shape = pb::WallShape::plane;

@@ -1,0 +1,125 @@
+// powderbed slip FILE.yaml --out DIR: the slipping-angle experiment (thin layer, tilted gravity).
+// The config is read and validated before DIR is created, so bad input writes nothing.
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "apps/calibration_commands.hpp"
+#include "calibration/config.hpp"
+#include "io/hdf5_writer.hpp"
+#include "io/input_error.hpp"
+#include "io/json_writer.hpp"
+#include "io/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pb::app {
+namespace {
+
+struct SlipOptions {
+  std::string config;
+  std::string out;
+  std::vector<std::string> overrides;
+  int threads = 0;
+  bool quiet = false;
+};
+
+nlohmann::json make_summary(const SlipOptions& o, const calibration::SlipConfig& c, const calibration::SlipResult& r) {
+  const bool bisection = c.setup.method == calibration::SlipSetup::Method::bisection;
+  nlohmann::json j;
+  j["experiment"] = "slip";
+  j["config_file"] = o.config;
+  j["overrides"] = o.overrides;
+  j["angle_deg"] = r.angle_deg;
+  j["found"] = r.found;
+  j["method"] = bisection ? "bisection" : "ramp";
+  if (bisection) {
+    j["bracket_deg"] = {r.bracket_low_deg, r.bracket_high_deg};
+    nlohmann::json trials = nlohmann::json::array();
+    for (const auto& t : r.trials)
+      trials.push_back({{"angle_deg", t.angle_deg}, {"slipped", t.slipped}, {"time_s", t.time},
+                        {"median_displacement_m", t.median_displacement}, {"mean_velocity_m_per_s", t.mean_velocity}});
+    j["trials"] = trials;
+  } else {
+    j["displacement_onset_deg"] = r.displacement_onset_deg;
+  }
+  j["particles"] = r.particles;
+  j["layer_thickness_m"] = r.layer_thickness;
+  j["layer_thickness_diameters"] = r.layer_thickness / c.powder.mean_diameter();
+  j["layer_packing"] = r.layer_packing;
+  j["settled"] = r.settled;
+  j["settle_time_s"] = r.settle_time;
+  j["simulated_time_s"] = r.simulated_time;
+  j["steps"] = r.steps;
+  j["timestep_s"] = r.timestep;
+  j["wall_time_s"] = r.wall_time;
+  j["threads"] = omp_get_max_threads();
+  j["seed"] = r.seed;
+  j["warnings"] = r.warnings;
+  j["powderbed_version"] = version();
+  j["git_revision"] = git_revision();
+  j["state_file"] = "final.h5";
+  j["config"] = c.resolved_yaml;
+  return j;
+}
+
+void run(const SlipOptions& o) {
+  const calibration::SlipConfig c = calibration::load_slip_config(o.config, o.overrides);
+  if (fs::exists(o.out) && !fs::is_directory(o.out))
+    throw io::InputError(io::Location{o.out, "--out", 0}, "a directory", "an existing file");
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  if (!o.quiet)
+    std::fprintf(stderr, "powderbed: slip: %zu particles, %.3g mean diameters thick, seed %llu, %d thread(s)\n",
+                 calibration::slip_particle_count(c.powder, c.setup), c.setup.layer.thickness_diameters,
+                 static_cast<unsigned long long>(c.seed), omp_get_max_threads());
+  const auto start = std::chrono::steady_clock::now();
+  double next = 5.0;
+  const auto progress = [&](const Simulation& sim, double t, double ke) {
+    if (o.quiet) return;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (wall < next) return;
+    next = wall + 5.0;
+    std::fprintf(stderr, "powderbed: slip: t = %.4g s simulated, %zu particles, kinetic energy %.3g J/particle\n", t,
+                 sim.particles().size(), ke);
+  };
+  const calibration::SlipResult r = calibration::run_slip(c.powder, c.setup, c.seed, progress);
+  for (const auto& w : r.warnings) std::fprintf(stderr, "powderbed: warning: %s\n", w.c_str());
+  fs::create_directories(o.out);
+  const fs::path out(o.out);
+  io::write_particle_state((out / "final.h5").string(), io::capture_state(*r.final_state, c.resolved_yaml, {c.seed}));
+  io::write_json_file((out / "summary.json").string(), make_summary(o, c, r));
+  std::printf("powderbed slip: %s\n", o.config.c_str());
+  if (c.setup.method == calibration::SlipSetup::Method::bisection)
+    std::printf("  angle      %.2f deg (bracket %.2f .. %.2f, %zu trials)%s\n", r.angle_deg, r.bracket_low_deg,
+                r.bracket_high_deg, r.trials.size(), r.found ? "" : " NOT FOUND");
+  else
+    std::printf("  angle      %.2f deg (velocity onset; displacement onset %.2f)%s\n", r.angle_deg,
+                r.displacement_onset_deg, r.found ? "" : " NOT FOUND");
+  std::printf("  layer      %zu particles, %.3g mean diameters thick, solid fraction %.3f\n", r.particles,
+              r.layer_thickness / c.powder.mean_diameter(), r.layer_packing);
+  std::printf("  settled    %s after %.4g s; %.4g s simulated in all, %.3g s wall\n", r.settled ? "yes" : "NO",
+              r.settle_time, r.simulated_time, r.wall_time);
+  std::printf("  results    %s, %s\n", (out / "final.h5").string().c_str(), (out / "summary.json").string().c_str());
+}
+
+}  // namespace
+
+void add_slip_command(CLI::App& app) {
+  auto o = std::make_shared<SlipOptions>();
+  CLI::App* cmd = app.add_subcommand("slip", "Slipping angle of a thin layer on a tilted plate; write DIR/summary.json, DIR/final.h5");
+  cmd->add_option("config", o->config, "Slip config (YAML, SI units), e.g. data/paper/slip.yaml")->required();
+  cmd->add_option("--out", o->out, "Output directory (created after the config is validated)")->required();
+  cmd->add_option("--set", o->overrides,
+                  "Override a config value, e.g. --set materials.powder.sliding_friction=0.5 (repeatable)")
+      ->allow_extra_args(false)
+      ->type_name("KEY=VALUE");
+  cmd->add_option("--threads", o->threads, "OpenMP threads (default: all)")->check(CLI::Range(1, 4096));
+  cmd->add_flag("--quiet", o->quiet, "No progress lines on stderr");
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace pb::app

@@ -1,0 +1,104 @@
+// powderbed spread FILE.yaml --out DIR: a sweep of blade speeds x layer gaps x seeds of the
+// paper's recoater, each case its own simulation (DIR/cases/<case>/result.h5, result.json),
+// aggregated into DIR/summary.json. Finished cases are skipped when rerun. The config is read
+// and validated before anything runs or is written.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "apps/spread_command.hpp"
+#include "io/input_error.hpp"
+#include "studies/spread_study.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pb::app {
+namespace {
+
+struct SpreadOptions {
+  std::string config;
+  std::string out;
+  std::vector<std::string> overrides;
+  std::string calibration;
+  int threads = 0;
+  int jobs = 0;
+  bool quiet = false;
+  double progress_interval = 10.0;
+};
+
+std::string fmt_or_na(const nlohmann::json& j, double scale, const char* f) {
+  if (!j.is_number()) return "n/a";
+  char b[64];
+  std::snprintf(b, sizeof b, f, j.get<double>() * scale);
+  return b;
+}
+
+void print_report(const nlohmann::json& summary, const studies::SweepOutcome& o, const std::string& out) {
+  std::printf("powderbed spread: %zu case(s): %zu run, %zu skipped (finished), %zu failed\n", o.cases,
+              o.ran, o.skipped, o.failures.size());
+  std::printf("  %-28s %5s %18s %18s %14s %10s\n", "speed x gap", "seeds", "dyn. repose (deg)",
+              "reservoir mass", "D before/after", "wall (s)");
+  for (const auto& c : summary["cases"]) {
+    const auto& a = c["dynamic_repose_deg"];
+    const auto& m = c["reservoir_mass_fraction"];
+    const auto& d = c["reservoir_mean_diameter_m"];
+    std::printf("  %-28s %5zu %18s %18s %14s %10.0f\n", c["name"].get<std::string>().c_str(), c["seeds"].size(),
+                (fmt_or_na(a["mean"], 1.0, "%.1f") + " +- " + fmt_or_na(a["std"], 1.0, "%.1f")).c_str(),
+                (fmt_or_na(m["mean"], 100.0, "%.1f") + " +- " + fmt_or_na(m["std"], 100.0, "%.1f") + " %").c_str(),
+                (fmt_or_na(d["before"], 1e6, "%.1f") + "/" + fmt_or_na(d["after"], 1e6, "%.1f") + " um").c_str(),
+                c["wall_time_s"].get<double>());
+  }
+  std::printf("  summary    %s\n", (fs::path(out) / "summary.json").string().c_str());
+}
+
+void run_spread(const SpreadOptions& opts) {
+  const studies::SpreadConfig config = studies::load_spread_config(opts.config, opts.overrides, opts.calibration);
+  if (fs::exists(opts.out) && !fs::is_directory(opts.out))
+    throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory", "an existing file");
+  if (!opts.quiet && !config.timestep.warning.empty())
+    std::fprintf(stderr, "powderbed: warning: %s\n", config.timestep.warning.c_str());
+  fs::create_directories(opts.out);
+  studies::SweepOptions so;
+  so.out_dir = opts.out;
+  so.threads = opts.threads;
+  so.jobs = opts.jobs;
+  so.quiet = opts.quiet;
+  so.progress_interval_s = opts.progress_interval;
+  const studies::SweepOutcome outcome = studies::run_spread_sweep(config, so);
+  if (outcome.rank == 0) print_report(outcome.summary, outcome, opts.out);
+  if (!outcome.failures.empty()) {
+    std::string message = std::to_string(outcome.failures.size()) + " case(s) failed: " + outcome.failures.front();
+    if (outcome.failures.size() > 1) message += " (and more; see the lines above)";
+    throw std::runtime_error(message);
+  }
+}
+
+}  // namespace
+
+void add_spread_command(CLI::App& app) {
+  auto opts = std::make_shared<SpreadOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "spread", "Spreading study: blade speeds x layer gaps x seeds; writes DIR/summary.json and DIR/cases/*");
+  cmd->add_option("config", opts->config, "Study file (YAML, SI units), e.g. data/quick/spreading.yaml")->required();
+  cmd->add_option("--out", opts->out, "Output directory (finished cases in it are skipped)")->required();
+  cmd->add_option("--set", opts->overrides,
+                  "Override a config value, e.g. --set sweep.seeds=1 (repeatable; dotted KEY)")
+      ->allow_extra_args(false)
+      ->type_name("KEY=VALUE");
+  cmd->add_option("--calibration", opts->calibration,
+                  "Calibration result folder: DIR/summary.json's `parameters` set materials.powder");
+  cmd->add_option("--threads", opts->threads, "Threads of this process (default: all)")->check(CLI::PositiveNumber);
+  cmd->add_option("--jobs", opts->jobs,
+                  "Cases run at once, sharing the threads (default: one case per thread)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--progress-interval", opts->progress_interval, "Wall seconds between progress lines")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_flag("--quiet", opts->quiet, "No progress lines on stderr");
+  cmd->callback([opts] { run_spread(*opts); });
+}
+
+}  // namespace pb::app

@@ -1,0 +1,78 @@
+# Quick spreading study: the paper's recoater shrunk so that the whole sweep runs in a few
+# minutes on 2 cores, with the paper's powder, size distribution and time step.
+#
+#   powderbed spread data/quick/spreading.yaml --out results/spreading-quick
+#
+# What is smaller than data/paper/spreading.yaml (and why it still means something):
+#   * zones: reservoir 400 um (paper 1250), deposition pocket 450 um (1250), gap 100 um (150),
+#     blade 100 um wide (250); the layer gap stays 100 um, so the bed is still ~4 mean diameters
+#     thick and the 15 sub-regions are 30 um (1.2 mean diameters) long;
+#   * width 120 um (175), still more than twice the largest particle plus skin (periodic images);
+#   * 700 particles (4500): the reservoir is filled as deep as in the paper case (the settled bed
+#     stands ~150 um above the table), so the blade meets a comparable heap;
+#   * two seeds, and 40 and 100 mm/s instead of 20 and 100 mm/s: a 20 mm/s pass would alone take
+#     most of the budget (1.1 mm of travel at 20 mm/s is 1.4 million steps).
+# Read the quick numbers as a check that the pipeline and the trends work, not as the paper's.
+description: >-
+  Small recoater (reservoir 400 um, bed 450 um), 700 particles of the paper's powder, blade at
+  40 and 100 mm/s, layer gap 100 um, two seeds.
+
+materials:
+  powder:
+    density: 9187
+    youngs_modulus: 0.2e9
+    poisson_ratio: 0.3
+    restitution: 0.7
+    sliding_friction: 0.7
+    rolling_friction: 0.15
+    cohesion_energy_density: 9.0e4
+    cohesion_model: sjkr
+
+distribution:
+  diameters: [13.0e-6, 21.0e-6, 28.0e-6, 42.0e-6]
+  number_fractions: [0.2, 0.2, 0.5, 0.1]
+
+geometry:
+  length_x: 1250.0e-6
+  width_y: 120.0e-6
+  height_z: 900.0e-6
+  accumulation_length: 400.0e-6
+  zone_gap: 100.0e-6
+  deposition_length: 450.0e-6
+  blade_width: 100.0e-6
+  reservoir_depth: 250.0e-6
+  accumulation_start: 150.0e-6
+  blade_start_clearance: 25.0e-6
+  blade_overrun: 125.0e-6
+  fillet_radius: 10.0e-6
+
+timestep: 4.0e-8
+
+fill:
+  particles: 700
+  cloud_packing: 0.30
+  rest_energy_per_particle: 1.0e-15
+  rest_window_s: 0.5e-3
+  max_time_s: 0.04
+
+relax:
+  rest_energy_per_particle: 1.0e-15
+  rest_window_s: 0.5e-3
+  max_time_s: 0.02
+
+analysis:
+  sub_regions: 15
+  surface_cell_m: 3.25e-6
+  heap_window_m: 400.0e-6
+  heap_sample_distance_m: 10.0e-6
+  heap_min_displacement_m: 25.0e-6
+  steady_from_fraction: 0.5
+  steady_to_fraction: 1.0
+
+output:
+  snapshot_interval_s: 0.005
+
+sweep:
+  blade_speeds_m_s: [0.04, 0.1]
+  layer_gaps_m: [100.0e-6]
+  seeds: 2
