@@ -6,6 +6,7 @@
 #include <iostream>
 #include <string>
 
+#include "apps/calibrate_command.hpp"
 #include "apps/calibration_commands.hpp"
 #include "apps/commands.hpp"
 #include "apps/spread_command.hpp"
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   pb::app::add_spread_command(app);
   pb::app::add_repose_command(app);
   pb::app::add_slip_command(app);
+  pb::app::add_calibrate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version

@@ -40,7 +40,7 @@ DirectionAngle one_direction(const std::vector<Vec3>& x, const std::vector<doubl
     const double dx = x[i].x() - o.axis.x(), dy = x[i].y() - o.axis.y();
     const double rho = std::hypot(dx, dy);
     const double along = dx * ux + dy * uy, across = -dx * uy + dy * ux;
-    const bool in_sector = rho > 0.0 && along >= cos_sector * rho;
+    const bool in_sector = o.sector_half_angle_deg > 0.0 && rho > 0.0 && along >= cos_sector * rho;
     const bool in_strip = along >= 0.0 && std::abs(across) <= strip;
     if (!in_sector && !in_strip) continue;
     circles.push_back({rho, x[i].z(), r[i]});
@@ -138,7 +138,7 @@ ReposeAngle extract_repose_angle(const std::vector<Vec3>& positions, const std::
   if (positions.size() != radii.size())
     throw std::invalid_argument("extract_repose_angle: positions and radii differ in length");
   if (o.directions < 1 || o.points < 2 || !(o.band_low >= 0.0) || !(o.band_high <= 1.0) ||
-      !(o.band_low < o.band_high) || !(o.sector_half_angle_deg > 0.0 && o.sector_half_angle_deg <= 90.0))
+      !(o.band_low < o.band_high) || !(o.sector_half_angle_deg >= 0.0 && o.sector_half_angle_deg <= 90.0))
     throw std::invalid_argument("extract_repose_angle: inconsistent options");
   ReposeAngle out;
   if (positions.empty()) {
@@ -157,7 +157,8 @@ ReposeAngle extract_repose_angle(const std::vector<Vec3>& positions, const std::
   std::vector<double> valid;
   for (int k = 0; k < o.directions; ++k) {
     const double az = (o.first_direction_deg + 360.0 * k / o.directions) * degree;
-    out.directions.push_back(one_direction(positions, radii, o, az, resolution, window, mean_d,
+    out.directions.push_back(one_direction(positions, radii, o, az, resolution, window,
+                                                 o.strip_half_width > 0.0 ? o.strip_half_width : 2.0 * mean_d,
                                                  o.min_height_diameters * mean_d));
     const DirectionAngle& d = out.directions.back();
     if (d.valid)

@@ -3,11 +3,13 @@
 // directions from the pile's axis, the free-surface profile; five equally spaced points on the
 // slope (below the top, above the toe); a least-squares line through them; angle = atan(-slope).
 //
-// Profile along direction u: the particles whose azimuth about the axis lies within
-// sector_half_angle of u (plus those within one mean diameter of the ray, so that the axis region
-// is never empty), each seen as a circle of its radius at (rho, z) with rho its distance from the
-// axis; the profile h(rho) is the upper envelope of those circles, sampled every `resolution`.
-// Using rho, not the projection on u, makes an ideal cone's profile exact for any sector width.
+// Profile along direction u: the particles in a strip of half-width strip_half_width along the
+// ray from the axis (and, if sector_half_angle_deg > 0, also those whose azimuth lies within that
+// angle of u), each seen as a circle of its radius at (rho, z) with rho its distance from the axis;
+// the profile h(rho) is the upper envelope of those circles, sampled every `resolution`. Using
+// rho, not the projection on u, makes an ideal cone's profile exact for any strip width; a strip
+// (rather than a sector) keeps the number of particles per unit rho constant, so the upward bias
+// of the envelope of a rough surface is the same all along the slope and does not tilt the line.
 //
 // The slope: H_top is the highest and H_toe the lowest value of the profile smoothed over
 // `point_window` (H_toe searched outward from the top). The slope runs from the last rho where the
@@ -27,7 +29,8 @@ struct ReposeExtractorOptions {
   double base_height = 0.0;          // z of the base surface (for the pile height)
   int directions = 4;                // equally spaced azimuths
   double first_direction_deg = 0.0;  // azimuth of the first direction (0: +x)
-  double sector_half_angle_deg = 15.0;
+  double strip_half_width = 0.0;       // m; <= 0: two mean diameters
+  double sector_half_angle_deg = 0.0;  // 0: strip only
   int points = 5;
   double band_low = 0.15;   // fraction of the top-to-toe height: the slope's lower end
   double band_high = 0.85;  // and its upper end

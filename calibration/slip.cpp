@@ -135,6 +135,8 @@ SlipTrial slip_trial(const Simulation& settled, const SlipSetup& setup, double m
     sim->run(per_check);
     tracker.update(*sim);
     t.median_displacement = tracker.median_displacement(*sim, dir);
+    t.history.push_back({sim->time() - t0, g.tilt_angle(sim->time()) / degree + (setup.trial_rate_deg_per_s > 0.0 ? 0.0 : angle_deg),
+                         t.median_displacement, mean_velocity(*sim, dir)});
     if (t.median_displacement > slip) {
       t.slipped = true;
       break;
@@ -267,11 +269,13 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
       ramp->run(per_check);
       tracker.update(*ramp);
       const double t = ramp->time();
-      if (!displaced && tracker.median_displacement(*ramp, dir) > slip) {
+      const double median = tracker.median_displacement(*ramp, dir), velocity = mean_velocity(*ramp, dir);
+      out.ramp_history.push_back({t - t0, angle_at(t), median, velocity});
+      if (!displaced && median > slip) {
         displaced = true;
         out.displacement_onset_deg = angle_at(t);
       }
-      if (mean_velocity(*ramp, dir) > setup.velocity_threshold) {
+      if (velocity > setup.velocity_threshold) {
         if (above_since < 0.0) above_since = t;
         if (t - above_since >= setup.velocity_window - 0.5 * dt) {
           out.found = true;

@@ -52,12 +52,20 @@ struct SlipSetup {
   double velocity_window = 1e-3;     // s
 };
 
+struct SlipSample {
+  double time = 0.0;       // s since the trial (or ramp) began
+  double angle_deg = 0.0;  // tilt at that time
+  double median_displacement = 0.0;  // m down-slope
+  double mean_velocity = 0.0;        // m/s down-slope, mass mean
+};
+
 struct SlipTrial {
   double angle_deg = 0.0;
   bool slipped = false;
   double time = 0.0;  // s simulated in the trial
   double median_displacement = 0.0;  // m down-slope at the end
   double mean_velocity = 0.0;        // m/s down-slope at the end
+  std::vector<SlipSample> history;   // every check_interval
 };
 
 struct SlipResult {
@@ -66,6 +74,7 @@ struct SlipResult {
   double bracket_low_deg = 0.0, bracket_high_deg = 0.0;  // bisection
   double displacement_onset_deg = 0.0;                   // ramp: median displacement criterion
   std::vector<SlipTrial> trials;  // bisection trials in order
+  std::vector<SlipSample> ramp_history;  // ramp: every check_interval
   std::size_t particles = 0;
   double layer_thickness = 0.0;  // m, mean top surface above the plate after settling
   double layer_packing = 0.0;    // solid volume / (plate area x layer_thickness)

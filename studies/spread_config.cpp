@@ -77,7 +77,7 @@ SpreadingGeometry read_geometry(const MapReader& root) {
                   describe_node(m.value("layer_gap")));
   m.allow_only({"length_x", "width_y", "height_z", "accumulation_length", "zone_gap",
                 "deposition_length", "blade_width", "reservoir_depth", "accumulation_start",
-                "blade_start_clearance", "fillet_radius", "blade_overrun"});
+                "blade_start_clearance", "fillet_radius", "blade_fillet_radius", "blade_overrun"});
   const Range pos = Range::positive(), nonneg = Range::non_negative();
   g.length_x = m.number_or("length_x", g.length_x, pos);
   g.width_y = m.number_or("width_y", g.width_y, pos);
@@ -90,6 +90,7 @@ SpreadingGeometry read_geometry(const MapReader& root) {
   g.accumulation_start = m.number_or("accumulation_start", g.accumulation_start, pos);
   g.blade_start_clearance = m.number_or("blade_start_clearance", g.blade_start_clearance, nonneg);
   g.fillet_radius = m.number_or("fillet_radius", g.fillet_radius, nonneg);
+  g.blade_fillet_radius = m.number_or("blade_fillet_radius", g.blade_fillet_radius, nonneg);
   g.blade_overrun = m.number_or("blade_overrun", g.blade_overrun, pos);
   return g;
 }

@@ -45,6 +45,8 @@ void validate_geometry(const SpreadingGeometry& g) {
   require(g.layer_gap > 0.0, "layer_gap must be > 0");
   require(g.reservoir_depth > 0.0, "reservoir_depth must be > 0");
   require(g.fillet_radius >= 0.0, "fillet_radius must be >= 0");
+  require(g.blade_fillet_radius >= 0.0 && 2.0 * g.blade_fillet_radius < g.blade_width,
+          "blade_fillet_radius must be >= 0 and below half of blade_width");
   require(g.blade_start_clearance >= 0.0, "blade_start_clearance must be >= 0");
   require(g.blade_overrun > 0.0, "blade_overrun must be > 0");
   require(g.layer_gap < g.reservoir_depth,
@@ -98,7 +100,7 @@ SpreadingLayout build_spreading_layout(const SpreadingGeometry& g, int material)
   s.walls.push_back(block("far_table", Vec3(s.deposition_end, y_lo, below),
                           Vec3(g.length_x + margin, y_hi, top), f, material));
   Wall blade = block("blade", Vec3(s.blade_front_start - g.blade_width, y_lo, top),
-                     Vec3(s.blade_front_start, y_hi, g.height_z + margin), f, material);
+                     Vec3(s.blade_front_start, y_hi, g.height_z + margin), g.blade_fillet_radius, material);
   s.blade = s.walls.size();
   s.walls.push_back(blade);
   return s;

@@ -25,7 +25,12 @@ struct SpreadingGeometry {
   double reservoir_depth = 250e-6;      // reservoir floor below the table surface
   double accumulation_start = 300e-6;   // x where the reservoir begins (blade parks before it)
   double blade_start_clearance = 25e-6; // gap between the parked blade and the reservoir edge
-  double fillet_radius = 10e-6;         // rounded edges of every block and of the blade
+  double fillet_radius = 10e-6;         // rounded edges of the tables and the build plate
+  // The blade's edges are rounded less: a particle caught at the reservoir's far edge between a
+  // well-rounded blade corner (whose surface normal there points down) and the table's corner
+  // sits in a narrow frictional wedge that locks (mu_s 0.7) and is crushed. Behind a nearly
+  // square blade face it is pushed horizontally and slides up over the rounded table corner.
+  double blade_fillet_radius = 2e-6;
   // How far the blade's leading face travels past the end of the deposition pocket before it
   // stops. The default puts the blade's trailing face past the pocket (the whole pocket is
   // swept) and its leading face 25 um short of the domain end: 300 + 1250 + 150 + 1250 + 300 =

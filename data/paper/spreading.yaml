@@ -47,7 +47,8 @@ geometry:
   accumulation_start: 300.0e-6      # * x where the reservoir begins (the blade parks before it)
   blade_start_clearance: 25.0e-6    # * parked blade's leading face to the reservoir edge
   blade_overrun: 275.0e-6           # * travel of the leading face past the deposition pocket
-  fillet_radius: 10.0e-6            # * rounded edges ("all the edges have been rounded")
+  fillet_radius: 10.0e-6            # * rounded edges of the tables ("all the edges have been rounded")
+  blade_fillet_radius: 2.0e-6       # * the blade's edges: nearly square (see the geometry doc)
 
 timestep: 4.0e-8                    # s, the paper's (16.6 % of the 13 um Rayleigh time: a warning)
 

@@ -45,6 +45,7 @@ geometry:
   blade_start_clearance: 25.0e-6
   blade_overrun: 125.0e-6
   fillet_radius: 10.0e-6
+  blade_fillet_radius: 2.0e-6
 
 timestep: 4.0e-8
 

@@ -1,0 +1,60 @@
+// powderbed calibrate FILE.yaml --out DIR: searches the free material parameters so that the
+// virtual angle of repose and slipping angle match the targets. Every evaluation is stored in
+// DIR/evaluations/ and reused on a rerun; DIR/summary.json is the report.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "apps/calibrate_command.hpp"
+#include "calibration/calibrate_config.hpp"
+#include "io/input_error.hpp"
+#include "io/json_writer.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pb::app {
+namespace {
+
+struct CalibrateOptions {
+  std::string config, out;
+  std::vector<std::string> overrides;
+  int threads = 0, parallel = 0;
+};
+
+void run(const CalibrateOptions& o) {
+  calibration::CalibrateConfig c = calibration::load_calibrate_config(o.config, o.overrides);
+  if (fs::exists(o.out) && !fs::is_directory(o.out))
+    throw io::InputError(io::Location{o.out, "--out", 0}, "a directory", "an existing file");
+  if (o.threads > 0) c.settings.threads = o.threads;
+  if (o.parallel > 0) c.settings.parallel_evaluations = o.parallel;
+  fs::create_directories(o.out);
+  std::fprintf(stderr, "powderbed: calibrate: %s, %zu free parameter(s), %zu seed(s), %d evaluation(s) at once\n",
+               calibration::to_string(c.settings.strategy), c.settings.parameters.size(), c.settings.seeds.size(),
+               c.settings.parallel_evaluations);
+  const auto r = calibration::calibrate(c.settings, calibration::make_experiment_angles(c), o.out);
+  nlohmann::json j = calibration::calibration_summary(c.settings, r);
+  j["config_file"] = o.config;
+  j["overrides"] = o.overrides;
+  j["config"] = c.resolved_yaml;
+  io::write_json_file((fs::path(o.out) / "summary.json").string(), j);
+  calibration::print_calibration_table(stdout, c.settings, r);
+  std::printf("  results    %s\n", (fs::path(o.out) / "summary.json").string().c_str());
+}
+
+}  // namespace
+
+void add_calibrate_command(CLI::App& app) {
+  auto o = std::make_shared<CalibrateOptions>();
+  CLI::App* cmd = app.add_subcommand("calibrate", "Fit material parameters to the angles of repose and slipping");
+  cmd->add_option("config", o->config, "Calibration config (YAML), e.g. data/quick/calibrate.yaml")->required();
+  cmd->add_option("--out", o->out, "Output directory (evaluations are reused from it on a rerun)")->required();
+  cmd->add_option("--set", o->overrides, "Override a config value, e.g. --set search.max_evaluations=5")
+      ->allow_extra_args(false)
+      ->type_name("KEY=VALUE");
+  cmd->add_option("--threads", o->threads, "OpenMP threads in all (default: all)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--parallel", o->parallel, "Experiment runs at once (threads are shared among them)")
+      ->check(CLI::Range(1, 4096));
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace pb::app

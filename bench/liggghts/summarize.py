@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Collects the runs of compare.sh into a table of medians and a JSON file.
+
+usage: summarize.py WORKDIR OUT.json
+
+WORKDIR holds meta.json (written by compare.sh), ours-R.json (`powderbed bench --json` of repeat R)
+and liggghts-CASE-npP-rR/ folders (screen.txt, time.txt, pairs.local, mesh.local, atoms.dump of
+one LIGGGHTS run). Speeds are particle-steps per wall second; a case's figure is the median over
+the repeats; the ratio is ours / LIGGGHTS (above 1: PowderBed is faster).
+"""
+import glob
+import json
+import os
+import re
+import statistics
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import contacts  # noqa: E402
+
+LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+
+
+def last_entries(path):
+    """Entries of the last snapshot of a LIGGGHTS local dump."""
+    n = None
+    with open(path) as f:
+        lines = f.read().splitlines()
+    for k, line in enumerate(lines):
+        if line.startswith("ITEM: NUMBER OF ENTRIES"):
+            n = int(lines[k + 1])
+    return n
+
+
+def liggghts_run(folder, blade_dx):
+    text = open(os.path.join(folder, "screen.txt")).read()
+    m = LOOP.search(text)
+    if not m:
+        raise SystemExit(f"{folder}: no 'Loop time' line (see {folder}/screen.txt)")
+    loop, procs, steps, atoms = float(m[1]), int(m[2]), int(m[3]), int(m[4])
+    run = {"wall_s": loop, "procs": procs, "steps": steps, "particles": atoms,
+           "particle_steps_per_s": atoms * steps / loop}
+    tf = os.path.join(folder, "time.txt")
+    if os.path.exists(tf):
+        real, user, sys_ = (float(x) for x in open(tf).read().split()[:3])
+        run.update({"process_real_s": real, "process_cpu_s": user + sys_})
+    lf = os.path.join(folder, "load.txt")
+    if os.path.exists(lf):
+        run["load_average_1min"] = float(open(lf).read().split()[0])
+    pairs = last_entries(os.path.join(folder, "pairs.local"))
+    mesh = last_entries(os.path.join(folder, "mesh.local"))
+    state = contacts.read_state(os.path.join(folder, "atoms.dump"))
+    exact = contacts.count(state, blade_dx)
+    planes = exact["walls"]["reservoir_floor"] + exact["walls"]["rear_wall"]
+    run["contacts"] = {"pairs": pairs, "mesh_walls": mesh, "plane_walls": planes,
+                       "per_particle": (2.0 * pairs + mesh + planes) / max(1, atoms),
+                       "exact_geometry_per_particle": exact["contacts_per_particle"]}
+    return run
+
+
+def median(xs):
+    return statistics.median(xs) if xs else None
+
+
+def main():
+    work, out = sys.argv[1:3]
+    meta = json.load(open(os.path.join(work, "meta.json")))
+    steps, dt, speed = meta["steps"], meta["timestep_s"], meta["blade_speed_m_s"]
+    ours = {}  # (case, threads) -> [runs]
+    for path in sorted(glob.glob(os.path.join(work, "ours-*.json"))):
+        doc = json.load(open(path))
+        for c in doc["cases"]:
+            ours.setdefault((c["case"], c["threads"]), []).append(
+                {"wall_s": c["wall_s"], "particle_steps_per_s": c["particle_steps_per_s"],
+                 "particles": c["particles"], "contacts_per_particle": c["contacts_per_particle"]})
+    lig = {}
+    for folder in sorted(glob.glob(os.path.join(work, "liggghts-*"))):
+        m = re.match(r"liggghts-(\w+)-np(\d+)-r(\d+)$", os.path.basename(folder))
+        if not m:
+            continue
+        case, procs = m[1], int(m[2])
+        dx = speed * steps * dt if case == "blade_100mm" else 0.0
+        lig.setdefault((case, procs), []).append(liggghts_run(folder, dx))
+
+    rows = []
+    for case in ("bed_at_rest", "blade_100mm"):
+        for workers in meta["workers"]:
+            o, l = ours.get((case, workers), []), lig.get((case, workers), [])
+            row = {"case": case, "workers": workers}
+            if o:
+                row["powderbed"] = {
+                    "threads": workers, "repeats": len(o),
+                    "wall_s": median([r["wall_s"] for r in o]),
+                    "particle_steps_per_s": median([r["particle_steps_per_s"] for r in o]),
+                    "contacts_per_particle": o[-1]["contacts_per_particle"],
+                    "particles": o[-1]["particles"], "runs": o}
+            if l:
+                row["liggghts"] = {
+                    "procs": workers, "repeats": len(l),
+                    "wall_s": median([r["wall_s"] for r in l]),
+                    "particle_steps_per_s": median([r["particle_steps_per_s"] for r in l]),
+                    "contacts_per_particle": l[-1]["contacts"]["per_particle"],
+                    "particles": l[-1]["particles"], "runs": l}
+            if o and l:
+                row["ratio_ours_over_liggghts"] = (row["powderbed"]["particle_steps_per_s"] /
+                                                   row["liggghts"]["particle_steps_per_s"])
+            rows.append(row)
+
+    doc = dict(meta)
+    doc["table"] = rows
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    with open(out + ".tmp", "w") as f:
+        json.dump(doc, f, indent=2)
+        f.write("\n")
+    os.replace(out + ".tmp", out)
+
+    def fmt(x, spec):
+        return format(x, spec) if x is not None else "-"
+
+    print(f"\nmedians of {meta['repeats']} runs, {steps} steps at dt {dt:g} s, "
+          f"{meta.get('particles', '?')} particles; speed in particle-steps/s (wall clock)")
+    head = (f"{'case':<12} {'thr/procs':>9} | {'PowderBed':>10} {'wall_s':>8} {'cont/p':>6} | "
+            f"{'LIGGGHTS':>10} {'wall_s':>8} {'cont/p':>6} | {'ours/LIG':>8}")
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        o, l = r.get("powderbed", {}), r.get("liggghts", {})
+        print(f"{r['case']:<12} {r['workers']:>9} | {fmt(o.get('particle_steps_per_s'), '10.3e')} "
+              f"{fmt(o.get('wall_s'), '8.2f')} {fmt(o.get('contacts_per_particle'), '6.2f')} | "
+              f"{fmt(l.get('particle_steps_per_s'), '10.3e')} {fmt(l.get('wall_s'), '8.2f')} "
+              f"{fmt(l.get('contacts_per_particle'), '6.2f')} | "
+              f"{fmt(r.get('ratio_ours_over_liggghts'), '8.2f')}")
+    print(f"\nwrote {out}")
+
+
+if __name__ == "__main__":
+    main()

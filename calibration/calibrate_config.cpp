@@ -1,0 +1,216 @@
+// Parsing of calibrate configs through io's MapReader (one-line InputErrors) and the real
+// experiment evaluator.
+#include "calibration/calibrate_config.hpp"
+
+#include <nlopt.h>
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+namespace fs = std::filesystem;
+
+namespace pb::calibration {
+
+using io::MapReader;
+using io::Range;
+
+namespace {
+
+const std::vector<std::string> kParameters{"sliding_friction", "rolling_friction", "cohesion_energy_density",
+                                           "restitution",      "youngs_modulus",   "poisson_ratio", "density"};
+
+std::string canonical(const MapReader& m, const std::string& key) {
+  if (key == "mu_s") return "sliding_friction";
+  if (key == "mu_r") return "rolling_friction";
+  if (key == "k") return "cohesion_energy_density";
+  for (const auto& p : kParameters)
+    if (p == key) return key;
+  throw m.error(key, "a material parameter (sliding_friction|mu_s, rolling_friction|mu_r, "
+                     "cohesion_energy_density|k, restitution, youngs_modulus, poisson_ratio, density)", key);
+}
+
+int nlopt_algorithm_from_string_checked(const std::string& name) {
+  return static_cast<int>(nlopt_algorithm_from_string(name.c_str()));
+}
+
+std::uint64_t fnv1a(const std::string& text, std::uint64_t h = 1469598103934665603ull) {
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+std::string experiment_path(const MapReader& m, const std::string& base_file) {
+  const std::string f = m.string("file");
+  const fs::path rel = fs::path(base_file).parent_path() / f;
+  if (fs::path(f).is_relative() && fs::exists(rel)) return rel.string();
+  if (!fs::exists(f)) throw m.error("file", "an existing experiment config", f);
+  return f;
+}
+
+std::vector<std::string> overrides_of(const MapReader& m) {
+  std::vector<std::string> out;
+  if (!m.has("set")) return out;
+  const YAML::Node n = m.value("set");
+  if (!n.IsSequence()) throw m.error("set", "a list of KEY=VALUE", io::describe_node(n));
+  for (const auto& v : n) out.push_back(v.as<std::string>());
+  return out;
+}
+
+void read_targets(const MapReader& root, CalibrateSettings& s) {
+  if (!root.has("targets")) return;
+  const MapReader t = root.map("targets");
+  t.allow_only({"repose", "slip"});
+  for (int a = 0; a < 2; ++a) {
+    if (!t.has(s.targets[a].name)) continue;
+    const MapReader m = t.map(s.targets[a].name);
+    m.allow_only({"angle_deg", "uncertainty_deg", "weight"});
+    s.targets[a].angle_deg = m.number_or("angle_deg", s.targets[a].angle_deg, Range::open_closed(0, 90));
+    s.targets[a].uncertainty_deg = m.number_or("uncertainty_deg", 1.0, Range::positive());
+    s.targets[a].weight = m.number_or("weight", 1.0, Range::non_negative());
+  }
+}
+
+void read_parameters(const MapReader& root, CalibrateSettings& s) {
+  if (!root.has("parameters")) {
+    s.parameters = {{"sliding_friction", 0.1, 1.0}, {"cohesion_energy_density", 0.0, 2e5}};
+    return;
+  }
+  for (const auto& [key, m] : root.named_maps("parameters")) {
+    const std::string name = canonical(root.map("parameters"), key);
+    if (m.has("fixed")) {
+      m.allow_only({"fixed"});
+      s.fixed.push_back({name, m.number("fixed", Range::non_negative())});
+      continue;
+    }
+    m.allow_only({"lower", "upper", "start"});
+    FreeParameter p{name, m.number("lower", Range::non_negative()), m.number("upper", Range::non_negative())};
+    if (!(p.upper > p.lower)) throw m.error("upper", "a number > lower (" + io::format_number(p.lower) + ")",
+                                            io::format_number(p.upper));
+    if (m.has("start")) p.start = m.number("start", Range::closed(p.lower, p.upper));
+    s.parameters.push_back(p);
+  }
+  if (s.parameters.empty()) throw root.error("parameters", "at least one free parameter", "none");
+}
+
+void read_search(const MapReader& root, CalibrateSettings& s) {
+  s.strategy = [&] {
+    const std::string st = root.choice("strategy", {"grid", "nlopt", "surrogate"}, "surrogate");
+    return st == "grid" ? Strategy::grid : st == "nlopt" ? Strategy::nlopt : Strategy::surrogate;
+  }();
+  if (root.has("grid")) {
+    const MapReader g = root.map("grid");
+    g.allow_only({"points"});
+    const auto pts = g.numbers("points", Range::closed(1, 50), 1);
+    s.grid_points.clear();
+    for (double v : pts) {
+      if (v != std::floor(v)) throw g.error("points", "a list of integers", io::format_number(v));
+      s.grid_points.push_back(static_cast<int>(v));
+    }
+    if (s.grid_points.size() != s.parameters.size())
+      throw g.error("points", "one count per free parameter (" + std::to_string(s.parameters.size()) + ")",
+                    "a list of " + std::to_string(s.grid_points.size()));
+  } else {
+    s.grid_points.assign(s.parameters.size(), 3);
+  }
+  if (root.has("search")) {
+    const MapReader m = root.map("search");
+    m.allow_only({"max_evaluations", "initial_grid", "tolerance_rel"});
+    if (m.has("max_evaluations")) s.max_evaluations = static_cast<int>(m.integer("max_evaluations", 0, 100000));
+    s.initial_grid = m.boolean_or("initial_grid", true);
+    s.tolerance_rel = m.number_or("tolerance_rel", s.tolerance_rel, Range::positive());
+  }
+  if (root.has("nlopt")) {
+    const MapReader m = root.map("nlopt");
+    m.allow_only({"algorithm", "xtol_rel", "ftol_abs"});
+    s.nlopt_algorithm = m.string_or("algorithm", s.nlopt_algorithm);
+    if (nlopt_algorithm_from_string_checked(s.nlopt_algorithm) < 0)
+      throw m.error("algorithm", "an NLopt algorithm name (e.g. LN_BOBYQA, LN_NELDERMEAD, GN_DIRECT_L)",
+                    s.nlopt_algorithm);
+    s.xtol_rel = m.number_or("xtol_rel", s.xtol_rel, Range::positive());
+    s.ftol_abs = m.number_or("ftol_abs", s.ftol_abs, Range::positive());
+  }
+  if (root.has("parallel")) {
+    const MapReader m = root.map("parallel");
+    m.allow_only({"evaluations", "threads"});
+    if (m.has("evaluations")) s.parallel_evaluations = static_cast<int>(m.integer("evaluations", 1, 4096));
+    if (m.has("threads")) s.threads = static_cast<int>(m.integer("threads", 0, 4096));
+  }
+}
+
+}  // namespace
+
+CalibrateConfig parse_calibrate_config(const io::YamlDocument& doc) {
+  const MapReader root = MapReader::root(doc);
+  root.allow_only({"description", "experiments", "targets", "parameters", "seeds", "strategy", "grid", "search",
+                   "nlopt", "parallel"});
+  CalibrateConfig c;
+  c.file = doc.file;
+  c.resolved_yaml = io::to_yaml_text(doc.root);
+  const MapReader ex = root.map("experiments");
+  ex.allow_only({"repose", "slip"});
+  const MapReader rm = ex.map("repose"), sm = ex.map("slip");
+  rm.allow_only({"file", "set"});
+  sm.allow_only({"file", "set"});
+  c.repose = load_repose_config(experiment_path(rm, doc.file), overrides_of(rm));
+  c.slip = load_slip_config(experiment_path(sm, doc.file), overrides_of(sm));
+  CalibrateSettings& s = c.settings;
+  read_targets(root, s);
+  read_parameters(root, s);
+  if (root.has("seeds")) {
+    s.seeds.clear();
+    for (double v : root.numbers("seeds", Range::non_negative(), 1)) {
+      if (v != std::floor(v)) throw root.error("seeds", "a list of non-negative integers", io::format_number(v));
+      s.seeds.push_back(static_cast<std::uint64_t>(v));
+    }
+  }
+  read_search(root, s);
+  std::uint64_t h = fnv1a(c.repose.resolved_yaml);
+  h = fnv1a(c.slip.resolved_yaml, h);
+  for (const auto& f : s.fixed) h = fnv1a(f.name + "=" + io::format_number(f.value), h);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  s.experiment_hash = buf;
+  return c;
+}
+
+CalibrateConfig load_calibrate_config(const std::string& path, const std::vector<std::string>& overrides) {
+  io::YamlDocument doc = io::load_yaml_file(path);
+  io::apply_overrides(doc, overrides);
+  return parse_calibrate_config(doc);
+}
+
+void set_material_parameter(PowderSpec& spec, const std::string& wall_material, const std::string& name,
+                            double value) {
+  const bool wall = wall_material == spec.powder.name;
+  auto set = [&](Material& m) {
+    if (name == "sliding_friction") m.sliding_friction = value;
+    else if (name == "rolling_friction") m.rolling_friction = value;
+    else if (name == "cohesion_energy_density") m.cohesion_energy_density = value;
+    else if (name == "restitution") m.restitution = value;
+    else if (name == "youngs_modulus") m.youngs_modulus = value;
+    else if (name == "poisson_ratio") m.poisson_ratio = value;
+    else if (name == "density") m.density = value;
+    else throw std::invalid_argument("unknown material parameter " + name);
+  };
+  set(spec.powder);
+  if (wall) set(spec.wall);
+}
+
+AnglesFn make_experiment_angles(const CalibrateConfig& c) {
+  return [c](const std::vector<double>& x, std::uint64_t seed) -> std::array<double, 2> {
+    PowderSpec rp = c.repose.powder, sp = c.slip.powder;
+    for (const auto& f : c.settings.fixed) {
+      set_material_parameter(rp, c.repose.wall_material_name, f.name, f.value);
+      set_material_parameter(sp, c.slip.wall_material_name, f.name, f.value);
+    }
+    for (std::size_t j = 0; j < x.size(); ++j) {
+      set_material_parameter(rp, c.repose.wall_material_name, c.settings.parameters[j].name, x[j]);
+      set_material_parameter(sp, c.slip.wall_material_name, c.settings.parameters[j].name, x[j]);
+    }
+    const ReposeResult r = run_repose(rp, c.repose.setup, seed);
+    const SlipResult s = run_slip(sp, c.slip.setup, seed);
+    return {r.angle_deg, s.angle_deg};
+  };
+}
+
+}  // namespace pb::calibration

@@ -1,0 +1,79 @@
+#pragma once
+// Internals of calibrate(): the evaluation store (cache, storage, parallel runs) and the
+// strategies (grid.cpp, nlopt_search.cpp, surrogate.cpp). Parameters are searched in normalised
+// coordinates u in [0, 1]^p (x = lower + u (upper - lower)).
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "calibration/calibrate.hpp"
+
+namespace pb::calibration::detail {
+
+class EvaluationStore {
+ public:
+  EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::string out_dir);
+  // Evaluates every point (u coordinates), reusing stored ones; parallel over (point, seed).
+  std::vector<Evaluation> evaluate(const std::vector<std::vector<double>>& u, const std::string& phase);
+  Evaluation evaluate_one(const std::vector<double>& u, const std::string& phase);
+  const std::vector<Evaluation>& history() const { return history_; }
+  const Evaluation& best() const;
+  int computed() const { return computed_; }
+  int reused() const { return reused_; }
+  std::vector<double> to_x(const std::vector<double>& u) const;
+  std::vector<double> to_u(const std::vector<double>& x) const;
+  const CalibrateSettings& settings() const { return s_; }
+
+ private:
+  std::string key(const std::vector<double>& x) const;
+  void load();
+  void store(const Evaluation& e) const;
+  void finish(Evaluation& e) const;
+
+  const CalibrateSettings& s_;
+  AnglesFn fn_;
+  std::string out_;
+  std::map<std::string, Evaluation> stored_;
+  std::vector<Evaluation> history_;
+  int next_index_ = 0, computed_ = 0, reused_ = 0;
+  std::mutex mutex_;
+};
+
+// Quadratic least-squares response surface of one angle in u (linear or constant if too few points).
+class ResponseSurface {
+ public:
+  void fit(const std::vector<std::vector<double>>& u, const std::vector<double>& y);
+  double value(const std::vector<double>& u) const;
+  std::vector<double> gradient(const std::vector<double>& u) const;  // d/du
+  int terms() const { return static_cast<int>(coef_.size()); }
+  double rms_residual() const { return rms_; }
+
+ private:
+  std::vector<double> basis(const std::vector<double>& u) const;
+  int p_ = 0, order_ = 0;
+  std::vector<double> coef_;
+  double rms_ = 0.0;
+};
+
+struct Surfaces {
+  ResponseSurface angle[2];
+};
+Surfaces fit_surfaces(const std::vector<Evaluation>& evals, const EvaluationStore& store);
+
+// Linear algebra helpers: solves A x = b (n x n, row-major) by Gauss-Jordan; false if singular.
+bool solve(std::vector<std::vector<double>> a, std::vector<double>& b);
+bool invert(std::vector<std::vector<double>>& a);
+
+// The u points of the n x m x ... grid over the bounds.
+std::vector<std::vector<double>> grid_points(const CalibrateSettings& s);
+
+// Strategies: each runs its evaluations through the store and sets converged / stop_reason.
+void run_grid(EvaluationStore& store, CalibrateResult& r);
+void run_nlopt(EvaluationStore& store, CalibrateResult& r);
+void run_surrogate(EvaluationStore& store, CalibrateResult& r);
+
+// The start point in u: the parameters' start values, else the best evaluation, else the centre.
+std::vector<double> start_point(const EvaluationStore& store);
+
+}  // namespace pb::calibration::detail
