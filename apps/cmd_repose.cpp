@@ -55,6 +55,8 @@ nlohmann::json make_summary(const ReposeOptions& o, const calibration::ReposeCon
   j["steps"] = r.steps;
   j["timestep_s"] = r.timestep;
   j["wall_time_s"] = r.wall_time;
+  j["particle_steps"] = r.particle_steps;
+  j["particle_steps_per_s"] = r.wall_time > 0.0 ? r.particle_steps / r.wall_time : 0.0;
   j["threads"] = omp_get_max_threads();
   j["seed"] = r.seed;
   j["warnings"] = r.warnings;

@@ -155,12 +155,13 @@ ReposeConfig parse_repose_config(const io::YamlDocument& doc) {
   s.settle = read_settle(root, s.settle);
   if (root.has("extractor")) {
     const MapReader m = root.map("extractor");
-    m.allow_only({"directions", "first_direction_deg", "sector_half_angle_deg", "points", "band_low", "band_high",
-                  "resolution", "point_window"});
+    m.allow_only({"directions", "first_direction_deg", "strip_half_width", "sector_half_angle_deg", "points",
+                  "band_low", "band_high", "resolution", "point_window", "min_height_diameters"});
     ReposeExtractorOptions& e = s.extractor;
     e.directions = static_cast<int>(m.has("directions") ? m.integer("directions", 1, 360) : e.directions);
     e.first_direction_deg = m.number_or("first_direction_deg", e.first_direction_deg);
-    e.sector_half_angle_deg = m.number_or("sector_half_angle_deg", e.sector_half_angle_deg, Range::open_closed(0.0, 90.0));
+    e.strip_half_width = m.number_or("strip_half_width", e.strip_half_width, Range::non_negative());
+    e.sector_half_angle_deg = m.number_or("sector_half_angle_deg", e.sector_half_angle_deg, Range::closed(0.0, 90.0));
     e.points = static_cast<int>(m.has("points") ? m.integer("points", 2, 1000) : e.points);
     e.band_low = m.number_or("band_low", e.band_low, Range::half_open(0.0, 1.0));
     e.band_high = m.number_or("band_high", e.band_high, Range::open_closed(0.0, 1.0));
@@ -169,6 +170,7 @@ ReposeConfig parse_repose_config(const io::YamlDocument& doc) {
                     io::format_number(e.band_high));
     e.resolution = m.number_or("resolution", e.resolution, Range::non_negative());
     e.point_window = m.number_or("point_window", e.point_window, Range::non_negative());
+    e.min_height_diameters = m.number_or("min_height_diameters", e.min_height_diameters, Range::non_negative());
   }
   check(root, s);
   return out;

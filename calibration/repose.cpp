@@ -7,7 +7,6 @@
 #include <stdexcept>
 
 #include "calibration/cloud.hpp"
-#include "studies/bed_fill.hpp"
 
 namespace pb::calibration {
 
@@ -16,11 +15,27 @@ constexpr double degree = std::numbers::pi / 180.0;
 }
 
 SettleOutcome settle_simulation(Simulation& sim, const SettleSpec& spec, const ProgressFn& progress) {
-  const auto r = studies::settle(sim, spec.rest_energy_per_particle, spec.rest_window, spec.max_time,
-                                 [&](const studies::SettleResult& s) {
-                                   if (progress) progress(sim, s.time, s.kinetic_energy_per_particle);
-                                 });
-  return {r.settled, r.time, r.kinetic_energy_per_particle};
+  const double check_interval = std::max(spec.rest_window / 5.0, sim.timestep());
+  const auto steps_per_check = static_cast<std::int64_t>(std::ceil(check_interval / sim.timestep()));
+  SettleOutcome r;
+  const double t0 = sim.time();
+  double rest_since = -1.0;
+  while (sim.time() - t0 < spec.max_time) {
+    r.particle_steps += static_cast<double>(sim.particles().size()) * static_cast<double>(steps_per_check);
+    sim.run(steps_per_check);
+    const std::size_t n = std::max<std::size_t>(1, sim.particles().size());
+    r.kinetic_energy_per_particle = sim.kinetic_energy() / static_cast<double>(n);
+    r.time = sim.time() - t0;
+    if (r.kinetic_energy_per_particle < spec.rest_energy_per_particle) {
+      if (rest_since < 0.0) rest_since = sim.time();
+      if (sim.time() - rest_since >= spec.rest_window - 0.5 * sim.timestep()) r.settled = true;
+    } else {
+      rest_since = -1.0;
+    }
+    if (progress) progress(sim, r.time, r.kinetic_energy_per_particle);
+    if (r.settled) break;
+  }
+  return r;
 }
 
 void validate(const ReposeSetup& s) {
@@ -121,6 +136,7 @@ ReposeResult run_repose(const PowderSpec& powder, const ReposeSetup& setup, std:
   out.final_kinetic_energy_per_particle = settle.kinetic_energy_per_particle;
   out.simulated_time = sim->time();
   out.steps = sim->step_count();
+  out.particle_steps = settle.particle_steps;
   out.timestep = dt;
 
   out.extraction = measure_pile(*sim, R, setup.extractor, &out.particles);

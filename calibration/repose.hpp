@@ -26,11 +26,13 @@ struct SettleSpec {
 
 struct SettleOutcome {
   bool settled = false;
+  double particle_steps = 0.0;  // sum over steps of the particle count (the cost)
   double time = 0.0;  // s of simulated settling (to the end of the rest window, or max_time)
   double kinetic_energy_per_particle = 0.0;  // J at the last check
 };
 
-// Runs `sim` until at rest per `spec` (studies::settle).
+// Runs `sim` until at rest per `spec` (the criterion of studies::settle, which it mirrors, plus
+// the cost in particle-steps).
 // Called at every settle check (and after every slip trial) with the simulation, the simulated
 // time since the experiment's settling began and the mean kinetic energy per particle (J).
 using ProgressFn = std::function<void(const Simulation& sim, double time, double ke_per_particle)>;
@@ -71,6 +73,7 @@ struct ReposeResult {
   double settle_time = 0.0;      // s of simulated settling
   double simulated_time = 0.0;   // s
   std::int64_t steps = 0;
+  double particle_steps = 0.0;
   double timestep = 0.0;
   double wall_time = 0.0;  // s
   double final_kinetic_energy_per_particle = 0.0;

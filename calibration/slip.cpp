@@ -132,6 +132,7 @@ SlipTrial slip_trial(const Simulation& settled, const SlipSetup& setup, double m
   SlipTrial t;
   t.angle_deg = angle_deg;
   while (sim->time() - t0 < duration - 0.5 * sim->timestep()) {
+    t.particle_steps += static_cast<double>(sim->particles().size()) * static_cast<double>(per_check);
     sim->run(per_check);
     tracker.update(*sim);
     t.median_displacement = tracker.median_displacement(*sim, dir);
@@ -218,6 +219,7 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
   out.settled_state = sim;
   double simulated = sim->time();
   std::int64_t steps = sim->step_count();
+  double particle_steps = settle.particle_steps;
 
   if (setup.method == SlipSetup::Method::bisection) {
     double lo = setup.low_deg, hi = setup.high_deg;
@@ -225,6 +227,7 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
     SlipTrial top = slip_trial(*sim, setup, d, hi, &last);
     out.trials.push_back(top);
     simulated += top.time;
+    particle_steps += top.particle_steps;
     steps += last->step_count() - sim->step_count();
     if (!top.slipped) {
       out.found = false;
@@ -237,6 +240,7 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
         SlipTrial t = slip_trial(*sim, setup, d, mid, &last);
         out.trials.push_back(t);
         simulated += t.time;
+        particle_steps += t.particle_steps;
         steps += last->step_count() - sim->step_count();
         (t.slipped ? hi : lo) = mid;
         if (progress) progress(*last, simulated, last->kinetic_energy() / std::max<std::size_t>(1, last->particles().size()));
@@ -266,6 +270,7 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
     bool displaced = false;
     auto angle_at = [&](double t) { return setup.ramp_start_deg + g.tilt_angle(t) / degree; };
     while (ramp->time() - t0 < duration + setup.velocity_window) {
+      particle_steps += static_cast<double>(ramp->particles().size()) * static_cast<double>(per_check);
       ramp->run(per_check);
       tracker.update(*ramp);
       const double t = ramp->time();
@@ -298,6 +303,7 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
   }
   out.simulated_time = simulated;
   out.steps = steps;
+  out.particle_steps = particle_steps;
   out.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return out;
 }

@@ -63,6 +63,7 @@ struct SlipTrial {
   double angle_deg = 0.0;
   bool slipped = false;
   double time = 0.0;  // s simulated in the trial
+  double particle_steps = 0.0;
   double median_displacement = 0.0;  // m down-slope at the end
   double mean_velocity = 0.0;        // m/s down-slope at the end
   std::vector<SlipSample> history;   // every check_interval
@@ -82,6 +83,7 @@ struct SlipResult {
   double settle_time = 0.0;     // s
   double simulated_time = 0.0;  // s, settling plus every trial (or the ramp)
   std::int64_t steps = 0;
+  double particle_steps = 0.0;  // the cost: sum over steps of the particle count
   double timestep = 0.0;
   double wall_time = 0.0;  // s
   std::uint64_t seed = 0;

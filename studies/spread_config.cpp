@@ -77,7 +77,7 @@ SpreadingGeometry read_geometry(const MapReader& root) {
                   describe_node(m.value("layer_gap")));
   m.allow_only({"length_x", "width_y", "height_z", "accumulation_length", "zone_gap",
                 "deposition_length", "blade_width", "reservoir_depth", "accumulation_start",
-                "blade_start_clearance", "fillet_radius", "blade_fillet_radius", "blade_overrun"});
+                "blade_start_clearance", "fillet_radius", "blade_fillet_radius", "blade_clearance", "blade_overrun"});
   const Range pos = Range::positive(), nonneg = Range::non_negative();
   g.length_x = m.number_or("length_x", g.length_x, pos);
   g.width_y = m.number_or("width_y", g.width_y, pos);
@@ -91,6 +91,7 @@ SpreadingGeometry read_geometry(const MapReader& root) {
   g.blade_start_clearance = m.number_or("blade_start_clearance", g.blade_start_clearance, nonneg);
   g.fillet_radius = m.number_or("fillet_radius", g.fillet_radius, nonneg);
   g.blade_fillet_radius = m.number_or("blade_fillet_radius", g.blade_fillet_radius, nonneg);
+  g.blade_clearance = m.number_or("blade_clearance", g.blade_clearance, nonneg);
   g.blade_overrun = m.number_or("blade_overrun", g.blade_overrun, pos);
   return g;
 }
@@ -218,7 +219,7 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
 SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   const MapReader root = MapReader::root(doc);
   root.allow_only({"description", "materials", "distribution", "geometry", "timestep",
-                   "timestep_rayleigh_fraction", "skin", "max_overlap_fraction", "fill", "relax",
+                   "timestep_rayleigh_fraction", "skin", "max_overlap_fraction", "crush", "fill", "relax",
                    "analysis", "output", "sweep"});
   SpreadConfig c;
   c.file = doc.file;
@@ -279,6 +280,13 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   }
   c.skin = root.number_or("skin", 0.0, Range::positive());
   c.max_overlap_fraction = root.number_or("max_overlap_fraction", 0.3, Range::open_closed(0.0, 1.0));
+
+  if (root.has("crush")) {
+    const MapReader m = root.map("crush");
+    m.allow_only({"remove", "max_particles"});
+    c.crush.remove = m.boolean_or("remove", true);
+    if (m.has("max_particles")) c.crush.max_particles = static_cast<std::size_t>(m.integer("max_particles", 0, 1000000));
+  }
 
   // Fill.
   {

@@ -31,6 +31,15 @@ struct SpreadAnalysisSettings {
   calibration::ReposeExtractorOptions extractor;  // points, bands, resolution, point window
 };
 
+// Particles wedged between the moving blade and a table corner: with mu_s 0.7 the frictional
+// wedge locks and the rigid blade would crush them (the engine stops at max_overlap_fraction).
+// When `remove` is set, such a particle (its overlap with a wall reaching the limit while the
+// blade moves) is taken out of the run and logged; more than max_particles fails the case.
+struct CrushSettings {
+  bool remove = true;
+  std::size_t max_particles = 100;
+};
+
 struct SpreadCase {
   double blade_speed = 0.0;  // m/s
   double layer_gap = 0.0;    // m
@@ -58,6 +67,7 @@ struct SpreadConfig {
   TimestepChoice timestep;
   double skin = 0.0;  // m; <= 0: the engine's default (0.2 x smallest diameter)
   double max_overlap_fraction = 0.3;
+  CrushSettings crush;
 
   std::size_t particles = 4500;
   double cloud_packing = 0.30;

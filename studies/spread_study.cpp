@@ -259,6 +259,58 @@ StageStats settle_stage(Simulation& sim, const RestCriterion& rest, const char* 
   return clock.finish(sim, r.settled);
 }
 
+struct Crushed {
+  std::int64_t id = 0;
+  double diameter = 0.0, mass = 0.0, time = 0.0, blade_front = 0.0;
+  Vec3 position = Vec3::Zero();
+  std::string wall;
+};
+
+// The wall a particle overlaps most (empty if none).
+std::string deepest_wall(const Simulation& sim, const Vec3& x, double radius) {
+  double worst = 0.0;
+  std::string name;
+  for (std::size_t w = 0; w < sim.walls().size(); ++w) {
+    const double overlap = radius - wall_proximity(sim.walls()[w], sim.wall_offset(w), x).distance;
+    if (overlap > worst) {
+      worst = overlap;
+      name = sim.walls()[w].name;
+    }
+  }
+  return name;
+}
+
+// Runs `steps` steps; a particle whose overlap with a wall reaches the limit is removed (moved
+// out of the domain, dropped at the next list rebuild) and logged, if the settings allow.
+void run_with_crush(Simulation& sim, std::int64_t steps, const CrushSettings& crush, double blade_front,
+                    std::vector<Crushed>& crushed) {
+  const std::int64_t target = sim.step_count() + steps;
+  while (sim.step_count() < target) {
+    try {
+      sim.run(target - sim.step_count());
+    } catch (const BlowUpError& e) {
+      if (!crush.remove || e.particle_b >= 0 || crushed.size() >= crush.max_particles) throw;
+      Particles& P = sim.particles();
+      std::size_t i = 0;
+      while (i < P.size() && P.id[i] != e.particle_a) ++i;
+      if (i == P.size()) throw;
+      Crushed c;
+      c.id = P.id[i];
+      c.diameter = 2.0 * P.radius[i];
+      c.mass = P.mass[i];
+      c.time = sim.time();
+      c.position = P.position[i];
+      c.blade_front = blade_front;
+      c.wall = deepest_wall(sim, P.position[i], P.radius[i]);
+      crushed.push_back(c);
+      P.position[i].z() = sim.settings().domain.max.z() + 1.0;  // outside: removed at the rebuild
+      P.velocity[i].setZero();
+      P.angular_velocity[i].setZero();
+      sim.request_rebuild();
+    }
+  }
+}
+
 json sample_json(const PowderSample& s) {
   return {{"particles", s.particles}, {"mass_kg", s.mass}, {"mean_diameter_m", s.mean_diameter}};
 }
@@ -335,7 +387,8 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
                        cfg.fill_rest.max_time));
   const Arrays filled = arrays_of(sim);
   const PowderSample feedstock = analyze_powder(filled.radius, filled.mass);
-  const ReservoirRegion reservoir{layout.accumulation_begin, layout.accumulation_end, layout.table_height};
+  // The reservoir: what lies below the blade's path over the accumulation zone.
+  const ReservoirRegion reservoir{layout.accumulation_begin, layout.accumulation_end, layout.blade_bottom};
   const PowderSample pocket_before = analyze_reservoir(filled.position, filled.radius, filled.mass, reservoir);
   std::size_t spilled = 0;  // fill particles already past the reservoir (on the middle table or beyond)
   for (const Vec3& x : filled.position)
@@ -356,6 +409,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       std::max<std::int64_t>(1, std::llround(cfg.analysis.heap_sample_distance / (speed * dt)));
   std::vector<HeapState> heap;
   std::vector<double> heap_time;
+  std::vector<Crushed> crushed;
   HeapRegion heap_region;
   heap_region.blade_bottom = layout.blade_bottom;
   heap_region.window = cfg.analysis.heap_window;
@@ -377,7 +431,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       const std::int64_t to_sample = sample_every - done % sample_every;
       const std::int64_t n = std::min({spread_steps - done, to_sample, std::int64_t{2000}});
       const std::size_t particles = sim.particles().size();
-      sim.run(n);
+      run_with_crush(sim, n, cfg.crush, blade_front(), crushed);
       done += n;
       clock.advanced(n, particles);
       if (done % sample_every == 0 || done == spread_steps) sample_heap();
@@ -465,6 +519,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     result["layout"] = {{"accumulation_x_m", {layout.accumulation_begin, layout.accumulation_end}},
                         {"deposition_x_m", {layout.deposition_begin, layout.deposition_end}},
                         {"table_height_m", layout.table_height},
+                        {"blade_bottom_m", layout.blade_bottom},
                         {"build_plate_height_m", layout.build_plate_height},
                         {"blade_front_start_x_m", layout.blade_front_start},
                         {"blade_front_stop_x_m", layout.blade_front_stop},
@@ -475,6 +530,15 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
                            {"final", fin.id.size()},
                            {"removed", inserted - fin.id.size()},
                            {"removed_mass_kg", feedstock.mass - remaining.mass}};
+    json crushed_json = json::array();
+    double crushed_mass = 0.0;
+    for (const Crushed& k : crushed) {
+      crushed_mass += k.mass;
+      crushed_json.push_back({{"id", k.id}, {"diameter_m", k.diameter}, {"time_s", k.time},
+                              {"position_m", {k.position.x(), k.position.y(), k.position.z()}},
+                              {"blade_front_x_m", k.blade_front}, {"wall", k.wall}});
+    }
+    result["crushed"] = {{"count", crushed.size()}, {"mass_kg", crushed_mass}, {"particles", crushed_json}};
     json fill_json = fill_stats.to_json();
     fill_json["settled"] = fill_stats.settled;
     json relax_json = relax_stats.to_json();
@@ -537,15 +601,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       where = format(" (particle %lld: d = %.3g um at x = %.4g, z = %.4g um", static_cast<long long>(e.particle_a),
                      2e6 * P.radius[i], 1e6 * x.x(), 1e6 * x.z());
       if (e.particle_b < 0) {
-        double worst = 0.0;
-        std::string wall;
-        for (std::size_t w = 0; w < sim.walls().size(); ++w) {
-          const double overlap = P.radius[i] - wall_proximity(sim.walls()[w], sim.wall_offset(w), x).distance;
-          if (overlap > worst) {
-            worst = overlap;
-            wall = sim.walls()[w].name;
-          }
-        }
+        const std::string wall = deepest_wall(sim, x, P.radius[i]);
         if (!wall.empty()) where += ", wall '" + wall + "'";
       }
       where += format("; blade front at x = %.4g um, stage %s)", 1e6 * blade_front(), stage);
@@ -759,11 +815,12 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
         const json r = run_spread_case(cfg, c, case_directory(so.out_dir, c), o);
         const json& angle = r["heap"]["steady_angle_deg"];
         log_line(o, format("done %s in %.1f s wall: steady angle %s deg, reservoir mass fraction %.3f, "
-                           "%zu particles in the bed",
+                           "%zu particles in the bed, %zu crushed",
                            c.name.c_str(), r["wall_time_s"].get<double>(),
                            angle.is_null() ? "n/a" : format("%.1f", angle.get<double>()).c_str(),
                            r["reservoir"]["mass_fraction"].get<double>(),
-                           r["bed"]["total_particles"].get<std::size_t>()));
+                           r["bed"]["total_particles"].get<std::size_t>(),
+                           r["crushed"]["count"].get<std::size_t>()));
       } catch (const std::exception& e) {
         log_line(o, format("FAILED %s: %s", c.name.c_str(), e.what()));
         std::lock_guard<std::mutex> lock(failures_mutex);

@@ -49,9 +49,13 @@ void validate_geometry(const SpreadingGeometry& g) {
           "blade_fillet_radius must be >= 0 and below half of blade_width");
   require(g.blade_start_clearance >= 0.0, "blade_start_clearance must be >= 0");
   require(g.blade_overrun > 0.0, "blade_overrun must be > 0");
-  require(g.layer_gap < g.reservoir_depth,
+  require(g.blade_clearance >= 0.0, "blade_clearance must be >= 0");
+  require(g.layer_gap > g.blade_clearance,
+          "layer_gap must exceed blade_clearance (the build plate lies below the tables)");
+  require(g.layer_gap - g.blade_clearance < g.reservoir_depth,
           "layer_gap must be smaller than reservoir_depth (the build plate stands on the floor)");
-  require(g.height_z > g.reservoir_depth, "height_z must exceed reservoir_depth (the table surface)");
+  require(g.height_z > g.reservoir_depth + g.blade_clearance,
+          "height_z must exceed reservoir_depth + blade_clearance (the blade's lower edge)");
   require(g.accumulation_start - g.blade_start_clearance - g.blade_width >= 0.0,
           "accumulation_start must leave room for the parked blade: >= blade_width + "
           "blade_start_clearance");
@@ -60,22 +64,23 @@ void validate_geometry(const SpreadingGeometry& g) {
   require(deposition_end + g.blade_overrun <= g.length_x,
           "length_x must hold the blade's travel: accumulation_start + accumulation_length + "
           "zone_gap + deposition_length + blade_overrun <= length_x");
-  require(2.0 * g.fillet_radius < std::min({g.zone_gap, g.blade_width, g.layer_gap}),
-          "fillet_radius must be below half of zone_gap, blade_width and layer_gap");
+  require(2.0 * g.fillet_radius < std::min(g.zone_gap, g.layer_gap - g.blade_clearance),
+          "fillet_radius must be below half of zone_gap and of the deposition pocket's depth "
+          "(layer_gap - blade_clearance)");
 }
 
 SpreadingLayout build_spreading_layout(const SpreadingGeometry& g, int material) {
   SpreadingLayout s;
   s.width_y = g.width_y;
   s.table_height = g.reservoir_depth;
-  s.build_plate_height = g.reservoir_depth - g.layer_gap;
+  s.build_plate_height = g.reservoir_depth + g.blade_clearance - g.layer_gap;
   s.accumulation_begin = g.accumulation_start;
   s.accumulation_end = s.accumulation_begin + g.accumulation_length;
   s.deposition_begin = s.accumulation_end + g.zone_gap;
   s.deposition_end = s.deposition_begin + g.deposition_length;
   s.blade_front_start = s.accumulation_begin - g.blade_start_clearance;
   s.blade_front_stop = s.deposition_end + g.blade_overrun;
-  s.blade_bottom = s.table_height;
+  s.blade_bottom = s.table_height + g.blade_clearance;
 
   s.domain.min = Vec3(0.0, 0.0, -0.1 * g.reservoir_depth);
   s.domain.max = Vec3(g.length_x, g.width_y, g.height_z);
@@ -99,7 +104,7 @@ SpreadingLayout build_spreading_layout(const SpreadingGeometry& g, int material)
                           Vec3(s.deposition_end + margin, y_hi, s.build_plate_height), f, material));
   s.walls.push_back(block("far_table", Vec3(s.deposition_end, y_lo, below),
                           Vec3(g.length_x + margin, y_hi, top), f, material));
-  Wall blade = block("blade", Vec3(s.blade_front_start - g.blade_width, y_lo, top),
+  Wall blade = block("blade", Vec3(s.blade_front_start - g.blade_width, y_lo, s.blade_bottom),
                      Vec3(s.blade_front_start, y_hi, g.height_z + margin), g.blade_fillet_radius, material);
   s.blade = s.walls.size();
   s.walls.push_back(blade);

@@ -31,6 +31,11 @@ struct SpreadingGeometry {
   // sits in a narrow frictional wedge that locks (mu_s 0.7) and is crushed. Behind a nearly
   // square blade face it is pushed horizontally and slides up over the rounded table corner.
   double blade_fillet_radius = 2e-6;
+  // Height of the blade's lower edge above the table surface. 0 (our reading): the blade glides
+  // on the tables and the layer gap is the depth of the deposition pocket. A clearance c > 0
+  // lets particles smaller than c pass under the blade; the build plate stays layer_gap below
+  // the blade's lower edge, i.e. layer_gap - c below the tables.
+  double blade_clearance = 0.0;
   // How far the blade's leading face travels past the end of the deposition pocket before it
   // stops. The default puts the blade's trailing face past the pocket (the whole pocket is
   // swept) and its leading face 25 um short of the domain end: 300 + 1250 + 150 + 1250 + 300 =
@@ -52,7 +57,7 @@ struct SpreadingLayout {
   double deposition_begin = 0.0, deposition_end = 0.0;
   double blade_front_start = 0.0;  // x of the blade's leading face when parked
   double blade_front_stop = 0.0;   // x of the blade's leading face when it stops
-  double blade_bottom = 0.0;       // z of the blade's lower edge (= table_height)
+  double blade_bottom = 0.0;       // z of the blade's lower edge (table_height + blade_clearance)
   double width_y = 0.0;            // periodic width
 };
 

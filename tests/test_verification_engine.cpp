@@ -435,7 +435,15 @@ SlidingRun sliding_pair(bool rebuild_every_step) {
     const double fn_total = P.force[sa].dot(n_ab);
     const double fn = fn_total + 5e6 * pb::lens_area(r, R, R);  // Hertz + damping, no cohesion
     const Vec3 ft = P.force[sa] - fn_total * n_ab;
-    out.sliding.push_back(std::abs(ft.norm() - 0.05 * std::abs(fn)) < 1e-9 * std::abs(fn));
+    const bool sliding = std::abs(ft.norm() - 0.05 * std::abs(fn)) < 1e-9 * std::abs(fn);
+    out.sliding.push_back(sliding);
+    // While sliding the stored spring sits on the Coulomb limit: k_t |xi| = |F_t| (the spring is
+    // reset to -F_t / k_t), with k_t = 8 G* sqrt(R* delta) written out here.
+    if (sliding) {
+      const double kt = 8.0 * pbtest::hand_gstar(0.2e9, 0.3, 0.2e9, 0.3) *
+                        std::sqrt(0.5 * R * (2.0 * R - r));
+      EXPECT_REL_NEAR(kt * xi.norm(), ft.norm(), 1e-9) << "step " << n;
+    }
   }
   return out;
 }

@@ -140,9 +140,9 @@ void check_hertz_case(const HertzCase& c) {
     r = pair_impact(m, c.radius, c.v, dt);
   }
   const std::string n = c.name;
-  pbtest::report(n + " delta_max [m]", r.max_overlap, c.table_delta, "table; theory " + std::to_string(delta));
-  pbtest::report(n + " F_max [N]", r.max_force, c.table_force, "table; theory " + std::to_string(force));
-  pbtest::report(n + " t_c [s]", r.contact_time, c.table_tc, "table; theory " + std::to_string(tc));
+  pbtest::report(n + " delta_max [m]", r.max_overlap, c.table_delta, "table; Hertz " + pbtest::num(delta));
+  pbtest::report(n + " F_max [N]", r.max_force, c.table_force, "table; Hertz " + pbtest::num(force));
+  pbtest::report(n + " t_c [s]", r.contact_time, c.table_tc, "table; Hertz " + pbtest::num(tc));
   pbtest::report(n + " restitution (e = 1)", r.restitution, 1.0);
   // Against the table of contact-physics.md (3 significant digits) ...
   EXPECT_REL_NEAR(r.max_overlap, c.table_delta, 0.01);
@@ -207,7 +207,7 @@ TEST(DampedRestitution, IndependentOfSpeedAndEqualToOde) {
     const ImpactResult r = pair_impact(m, radius, v, tc / 1000.0);
     e_sim[k] = r.restitution;
     const pbtest::OdeImpact ode = pbtest::integrate_damped_hertz(mstar, rstar, ystar, beta, v);
-    pbtest::report("paper pair restitution at " + std::to_string(v) + " m/s", r.restitution,
+    pbtest::report("paper pair restitution at " + pbtest::num(v) + " m/s", r.restitution,
                    ode.restitution, "reference: RK4 of the two-body ODE; nominal e 0.7");
     EXPECT_REL_NEAR(r.restitution, ode.restitution, 0.005);
     EXPECT_REL_NEAR(r.contact_time, ode.contact_time, 0.005);

@@ -2,14 +2,19 @@
 // layer on small systems, and the `powderbed repose` / `powderbed slip` commands.
 // Real-pile tests use tiny systems (a few hundred particles) so that the file runs in about a minute.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <omp.h>
+#include <sstream>
 #include <string>
 
 #include "calibration/config.hpp"

@@ -4,10 +4,14 @@
 # Runs `powderbed bench` (1 and 2 OpenMP threads) and LIGGGHTS (1 and 2 MPI processes) back to
 # back on the same case: the paper's spreading bed, 4500 particles settled once by PowderBed (its
 # bench cache, exported by export_settled.py), dt 4e-8 s, 20000 steps, the bed at rest and the
-# blade moving at 100 mm/s (bench.in). Each repeat runs PowderBed's four timings, then LIGGGHTS'
-# four, so both codes see the same machine load. Prints the medians and the ratio ours/LIGGGHTS and
-# writes results/liggghts-compare.json. Builds nothing: it uses the existing build/powderbed and
-# installs Debian's liggghts (and openmpi-bin for mpirun) with apt-get only if they are missing.
+# blade moving at 100 mm/s (bench.in). Each repeat runs PowderBed's four timings (1 thread: both
+# cases, then 2 threads), then LIGGGHTS' four (1 process, then 2), so both codes see the same
+# machine load. Prints the medians and the ratio ours/LIGGGHTS and writes
+# results/liggghts-compare.json. Speeds are particle-steps per wall-clock second of the timed loop;
+# the CPU seconds of each whole process (both cases, setup included) are reported too, a figure
+# less sensitive to the other jobs on a shared machine. Builds nothing: it uses the existing
+# build/powderbed and installs Debian's liggghts (and openmpi-bin for mpirun) with apt-get only if
+# they are missing.
 #
 # usage: bench/liggghts/compare.sh [--repeats N] [--steps N] [--powderbed PATH] [--json PATH]
 #                                  [--idle passive|spin] [--split y|x] [--keep DIR]
@@ -73,7 +77,7 @@ cache_dir="$(dirname "$(readlink -f "$powderbed")")/bench-cache"
 cache="$cache_dir/settled-4500-seed1-dt40000ps.bin"
 if [ -n "$keep" ]; then
   mkdir -p "$keep" && work="$(cd "$keep" && pwd)"
-  rm -rf "$work"/liggghts-* "$work"/ours-*.json
+  rm -rf "$work"/liggghts-* "$work"/ours-*
 else
   work="$(mktemp -d)"
   trap 'rm -rf "$work"' EXIT
@@ -85,7 +89,7 @@ fi
 python3 "$here/export_settled.py" "$cache" "$work/settled.data"
 python3 "$here/make_meshes.py" "$work" >/dev/null
 
-lig_version="$(liggghts -h 2>/dev/null | sed -n 's/^LIGGGHTS (Version \(.*\)).*/\1/p' | head -1 || true)"
+lig_version="$(cd "$work" && liggghts -log none -h 2>/dev/null | sed -n 's/^LIGGGHTS (Version \(.*\)).*/\1/p' | head -1 || true)"
 python3 - "$work/meta.json" <<EOF
 import json, os, platform, subprocess, sys, datetime
 def sh(cmd):
@@ -101,6 +105,7 @@ meta = {
   "kernel": platform.release(),
   "powderbed": "$powderbed",
   "powderbed_git": sh("git -C '$root' describe --always --dirty"),
+  "powderbed_binary_sha256": sh("sha256sum '$powderbed' | cut -c1-16"),
   "powderbed_binary_mtime": datetime.datetime.fromtimestamp(os.path.getmtime("$powderbed")).isoformat(timespec="seconds"),
   "liggghts": "$lig_version",
   "mpirun": sh("mpirun --version | head -1"),
@@ -130,12 +135,15 @@ run_liggghts() {  # CASE BLADE_SPEED PROCS REPEAT
 }
 for r in $(seq 1 "$repeats"); do
   echo "== repeat $r/$repeats (load $(cut -d' ' -f1-3 /proc/loadavg))"
-  "$powderbed" bench --steps "$steps" --repeats 1 --threads 1 2 --cache "$cache_dir" \
-    --json "$work/ours-$r.json" | sed -n 's/^\(bed_at_rest\|blade_100mm\)/  PowderBed \1/p'
-  run_liggghts bed_at_rest 0.0 1 "$r"
-  run_liggghts bed_at_rest 0.0 2 "$r"
-  run_liggghts blade_100mm 0.1 1 "$r"
-  run_liggghts blade_100mm 0.1 2 "$r"
+  for t in 1 2; do
+    { time "$powderbed" bench --steps "$steps" --repeats 1 --threads "$t" --cache "$cache_dir" \
+        --json "$work/ours-$r-t$t.json" > "$work/ours-$r-t$t.txt" ; } 2> "$work/ours-$r-t$t.time"
+    sed -n 's/^\(bed_at_rest\|blade_100mm\)/  PowderBed \1/p' "$work/ours-$r-t$t.txt"
+  done
+  for p in 1 2; do
+    run_liggghts bed_at_rest 0.0 "$p" "$r"
+    run_liggghts blade_100mm 0.1 "$p" "$r"
+  done
 done
 
 python3 "$here/summarize.py" "$work" "$json"

@@ -3,10 +3,11 @@
 
 usage: summarize.py WORKDIR OUT.json
 
-WORKDIR holds meta.json (written by compare.sh), ours-R.json (`powderbed bench --json` of repeat R)
-and liggghts-CASE-npP-rR/ folders (screen.txt, time.txt, pairs.local, mesh.local, atoms.dump of
+WORKDIR holds meta.json (written by compare.sh), ours-R-tT.json (`powderbed bench --json` of repeat
+R with T threads) with ours-R-tT.time (bash `time`: real user sys) and liggghts-CASE-npP-rR/ folders (screen.txt, time.txt, pairs.local, mesh.local, atoms.dump of
 one LIGGGHTS run). Speeds are particle-steps per wall second; a case's figure is the median over
-the repeats; the ratio is ours / LIGGGHTS (above 1: PowderBed is faster).
+the repeats; the ratio is ours / LIGGGHTS (above 1: PowderBed is faster). CPU seconds: the whole
+process (setup included) of both cases together, per worker count, median over the repeats.
 """
 import glob
 import json
@@ -67,8 +68,14 @@ def main():
     meta = json.load(open(os.path.join(work, "meta.json")))
     steps, dt, speed = meta["steps"], meta["timestep_s"], meta["blade_speed_m_s"]
     ours = {}  # (case, threads) -> [runs]
+    ours_cpu = {}  # threads -> [CPU s of one `powderbed bench --threads T` process, both cases]
     for path in sorted(glob.glob(os.path.join(work, "ours-*.json"))):
         doc = json.load(open(path))
+        tf = path[:-len(".json")] + ".time"
+        threads = {c["threads"] for c in doc["cases"]}
+        if os.path.exists(tf) and len(threads) == 1:
+            real, user, sys_ = (float(x) for x in open(tf).read().split()[:3])
+            ours_cpu.setdefault(threads.pop(), []).append(user + sys_)
         for c in doc["cases"]:
             ours.setdefault((c["case"], c["threads"]), []).append(
                 {"wall_s": c["wall_s"], "particle_steps_per_s": c["particle_steps_per_s"],
@@ -81,6 +88,15 @@ def main():
         case, procs = m[1], int(m[2])
         dx = speed * steps * dt if case == "blade_100mm" else 0.0
         lig.setdefault((case, procs), []).append(liggghts_run(folder, dx))
+        lig[(case, procs)][-1]["repeat"] = int(m[3])
+    lig_cpu = {}  # procs -> [CPU s of the bed and the blade processes of one repeat together]
+    for procs in meta["workers"]:
+        per_repeat = {}
+        for case in ("bed_at_rest", "blade_100mm"):
+            for run in lig.get((case, procs), []):
+                if "process_cpu_s" in run:
+                    per_repeat.setdefault(run["repeat"], []).append(run["process_cpu_s"])
+        lig_cpu[procs] = [sum(v) for v in per_repeat.values() if len(v) == 2]
 
     rows = []
     for case in ("bed_at_rest", "blade_100mm"):
@@ -106,8 +122,18 @@ def main():
                                                    row["liggghts"]["particle_steps_per_s"])
             rows.append(row)
 
+    cpu_rows = []
+    for workers in meta["workers"]:
+        o, l = ours_cpu.get(workers, []), lig_cpu.get(workers, [])
+        row = {"workers": workers, "powderbed_cpu_s_runs": o, "liggghts_cpu_s_runs": l,
+               "powderbed_cpu_s": median(o), "liggghts_cpu_s": median(l)}
+        if o and l:
+            row["ratio_liggghts_over_ours"] = median(l) / median(o)
+        cpu_rows.append(row)
+
     doc = dict(meta)
     doc["table"] = rows
+    doc["cpu_seconds_both_cases"] = cpu_rows
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     with open(out + ".tmp", "w") as f:
         json.dump(doc, f, indent=2)
@@ -130,6 +156,13 @@ def main():
               f"{fmt(l.get('particle_steps_per_s'), '10.3e')} {fmt(l.get('wall_s'), '8.2f')} "
               f"{fmt(l.get('contacts_per_particle'), '6.2f')} | "
               f"{fmt(r.get('ratio_ours_over_liggghts'), '8.2f')}")
+    if any(r["powderbed_cpu_s"] is not None and r["liggghts_cpu_s"] is not None for r in cpu_rows):
+        print("\nCPU seconds of the whole processes, bed at rest + blade together (setup included), "
+              "median; ratio LIGGGHTS/ours (above 1: PowderBed needs less CPU)")
+        for r in cpu_rows:
+            print(f"  {r['workers']} thread(s)/proc(s): PowderBed {fmt(r['powderbed_cpu_s'], '7.1f')} s, "
+                  f"LIGGGHTS {fmt(r['liggghts_cpu_s'], '7.1f')} s, "
+                  f"ratio {fmt(r.get('ratio_liggghts_over_ours'), '5.2f')}")
     print(f"\nwrote {out}")
 
 

@@ -52,6 +52,14 @@ geometry:
 
 timestep: 4.0e-8                    # s, the paper's (16.6 % of the 13 um Rayleigh time: a warning)
 
+# A particle wedged between the moving blade and a table corner cannot escape (with mu_s 0.7 the
+# frictional wedge locks) and the rigid blade would crush it: the run stops at the overlap limit.
+# Such particles are removed and logged (result.json: crushed) instead; more fail the case.
+max_overlap_fraction: 0.3           # of the smaller radius
+crush:
+  remove: true
+  max_particles: 100
+
 fill:
   particles: 4500
   cloud_packing: 0.30               # solid fraction of the inserted cloud

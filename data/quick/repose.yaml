@@ -57,4 +57,4 @@ extractor:
   points: 5
   band_low: 0.15
   band_high: 0.85
-  sector_half_angle_deg: 15
+  strip_half_width: 50.0e-6     # m, two mean diameters either side of the ray

@@ -86,6 +86,13 @@ inline std::size_t slot_of(const pb::Simulation& sim, std::int64_t id) {
   return 0;
 }
 
+// A number with 6 significant digits, for notes.
+inline std::string num(double x) {
+  std::ostringstream s;
+  s << std::setprecision(6) << x;
+  return s.str();
+}
+
 // One verification record: printed in a fixed format that docs/verification.md is filled from,
 // and stored as a GoogleTest property (visible in --gtest_output=xml).
 inline void report(const std::string& name, double measured, double reference,
