@@ -12,6 +12,13 @@ namespace pb {
 
 std::vector<std::size_t> counts_from_fractions(std::size_t count,
                                                const std::vector<double>& fractions) {
+  double total = 0.0;
+  for (double f : fractions) {
+    if (!(f >= 0.0)) throw std::invalid_argument("insertion: number fractions must be >= 0");
+    total += f;
+  }
+  if (fractions.empty() || std::abs(total - 1.0) > 1e-6)
+    throw std::invalid_argument("insertion: number fractions must sum to 1");
   std::vector<std::size_t> counts(fractions.size());
   std::vector<std::pair<double, std::size_t>> remainders;
   std::size_t assigned = 0;
@@ -23,7 +30,8 @@ std::vector<std::size_t> counts_from_fractions(std::size_t count,
   }
   std::stable_sort(remainders.begin(), remainders.end(),
                    [](auto& a, auto& b) { return a.first > b.first; });
-  for (std::size_t r = 0; assigned < count; ++r, ++assigned) ++counts[remainders[r].second];
+  for (std::size_t r = 0; assigned < count; ++r, ++assigned)
+    ++counts[remainders[r % remainders.size()].second];
   return counts;
 }
 

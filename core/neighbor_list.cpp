@@ -30,10 +30,16 @@ CellGrid make_cell_grid(const Domain& domain, double min_cell_size) {
   const Vec3 L = domain.length();
   for (int a = 0; a < 3; ++a) {
     g.cells[a] = std::max(1, static_cast<int>(std::floor(L[a] / min_cell_size)));
-    // Bound the grid so that a huge, sparse domain cannot exhaust memory.
-    g.cells[a] = std::min(g.cells[a], 1024);
-    g.cell_size[a] = L[a] / g.cells[a];
   }
+  // Bound the total cell count so that a huge, sparse domain cannot exhaust memory: larger cells
+  // only add candidates, never lose a neighbour.
+  constexpr double max_cells = 1 << 21;
+  const double total = static_cast<double>(g.cells[0]) * g.cells[1] * g.cells[2];
+  if (total > max_cells) {
+    const double shrink = std::cbrt(total / max_cells);
+    for (int a = 0; a < 3; ++a) g.cells[a] = std::max(1, static_cast<int>(g.cells[a] / shrink));
+  }
+  for (int a = 0; a < 3; ++a) g.cell_size[a] = L[a] / g.cells[a];
   return g;
 }
 

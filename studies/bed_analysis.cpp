@@ -50,15 +50,17 @@ BedProfile analyze_bed(const std::vector<Vec3>& positions, const std::vector<dou
   out.surface_cell = cx;
   out.particles = in_pocket.size();
 
-  // The particle seen from above at each column centre.
+  // The particle seen from above at each column centre, among the slice's own particles.
   const double minus_inf = -std::numeric_limits<double>::infinity();
   std::vector<double> best(static_cast<std::size_t>(nx * ny), minus_inf);
   std::vector<long> owner(static_cast<std::size_t>(nx * ny), -1);
   for (std::size_t i : in_pocket) {
     const Vec3& p = positions[i];
     const double r = radii[i];
-    const long ix_lo = std::max(0L, static_cast<long>(std::ceil((p.x() - r - region.x_begin) / cx - 0.5)));
-    const long ix_hi = std::min(nx - 1, static_cast<long>(std::floor((p.x() + r - region.x_begin) / cx - 0.5)));
+    const long k = std::min<long>(n_slices - 1, static_cast<long>(std::floor((p.x() - region.x_begin) / slice_length)));
+    const long ix_lo = std::max(k * nx_slice, static_cast<long>(std::ceil((p.x() - r - region.x_begin) / cx - 0.5)));
+    const long ix_hi = std::min((k + 1) * nx_slice - 1,
+                                static_cast<long>(std::floor((p.x() + r - region.x_begin) / cx - 0.5)));
     const long iy_lo = static_cast<long>(std::ceil((p.y() - r - region.y_min) / cy - 0.5));
     long iy_hi = static_cast<long>(std::floor((p.y() + r - region.y_min) / cy - 0.5));
     iy_hi = std::min(iy_hi, iy_lo + ny - 1);  // a sphere wider than the box sees each column once
@@ -192,6 +194,10 @@ HeapState analyze_heap(const std::vector<Vec3>& positions, const std::vector<dou
   h.toe_height = d.toe_height;
   h.slope_begin = d.rho_top;
   h.slope_end = d.rho_toe;
+  for (const calibration::SurfacePoint& q : d.points) {
+    h.point_x.push_back(region.blade_front + q.rho);
+    h.point_z.push_back(q.height);
+  }
   return h;
 }
 

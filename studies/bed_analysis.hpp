@@ -9,8 +9,9 @@
 //     (x in [x_begin, x_end), any y, any z above the plate);
 //   * surface: a fine x-y grid of columns tiles the slice (column centres, y periodic). The
 //     particle "on the surface" at a column is the one whose sphere is highest right above the
-//     column centre (the particle seen from above there), among the pocket's particles (centre
-//     in [x_begin, x_end) of the whole pocket); its upper border is z + r;
+//     column centre (the particle seen from above there), among the slice's own particles (so
+//     that mass and thickness come from the same particles, and a sparse slice is not credited
+//     with a neighbour's particle overhanging it); its upper border is z + r;
 //   * effective layer thickness T: the mean over the covered columns of (upper border - plate),
 //     i.e. the mean height of the upper borders of the surface particles, each weighted by the
 //     area through which it is seen. The mean converges as the grid is refined. Columns with no
@@ -102,6 +103,7 @@ struct HeapState {
   double top_height = 0.0;   // m, smoothed profile maximum (absolute z)
   double toe_height = 0.0;
   double slope_begin = 0.0, slope_end = 0.0;  // m ahead of the blade: where the five points lie
+  std::vector<double> point_x, point_z;       // the fitted points: x (absolute) and z, m
 };
 
 // displacement_x[i]: x now minus x when the blade started, for particle i.

@@ -291,9 +291,11 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   // Fill.
   {
     const MapReader f = root.map("fill");
-    f.allow_only({"particles", "cloud_packing", "rest_energy_per_particle", "rest_window_s", "max_time_s"});
+    f.allow_only({"particles", "cloud_packing", "remove_spill", "rest_energy_per_particle", "rest_window_s",
+                  "max_time_s"});
+    c.remove_spill = f.boolean_or("remove_spill", true);
     c.particles = static_cast<std::size_t>(f.integer("particles", 1, 10000000));
-    c.cloud_packing = f.number_or("cloud_packing", 0.30, Range::open_closed(0.0, 0.45));
+    c.cloud_packing = f.number_or("cloud_packing", 0.30, Range::open_closed(0.0, 0.35));
     RestCriterion defaults;
     defaults.max_time = 0.05;
     RestCriterion r;

@@ -71,6 +71,7 @@ struct SpreadConfig {
 
   std::size_t particles = 4500;
   double cloud_packing = 0.30;
+  bool remove_spill = true;  // after the fill: delete the particles outside the reservoir's x range
   RestCriterion fill_rest;
   RestCriterion relax_rest;
   SpreadAnalysisSettings analysis;

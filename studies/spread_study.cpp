@@ -385,6 +385,21 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
   if (!fill_stats.settled)
     log_line(o, format("%s: warning: the fill did not come to rest within %.3g s", c.name.c_str(),
                        cfg.fill_rest.max_time));
+  // Powder that slumped off the pile over the tables (or into the deposition pocket) is not
+  // feedstock of the reservoir: it is removed so that the bed holds only spread powder.
+  std::size_t spill = 0;
+  double spill_mass = 0.0;
+  if (cfg.remove_spill) {
+    Particles& P = sim.particles();
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      const double x = P.position[i].x();
+      if (x >= layout.accumulation_begin && x < layout.accumulation_end) continue;
+      ++spill;
+      spill_mass += P.mass[i];
+      P.position[i].z() = layout.domain.max.z() + 1.0;  // outside: dropped by the rebuild
+    }
+    if (spill > 0) sim.prepare();
+  }
   const Arrays filled = arrays_of(sim);
   const PowderSample feedstock = analyze_powder(filled.radius, filled.mass);
   // The reservoir: what lies below the blade's path over the accumulation zone.
@@ -489,13 +504,16 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       centres.push_back(0.5 * (s.x_begin + s.x_end));
     }
     json series = {{"time_s", heap_time}, {"blade_front_x_m", json::array()}, {"angle_deg", json::array()},
-                   {"mass_kg", json::array()}, {"particles", json::array()}, {"residual_rms_m", json::array()}};
+                   {"mass_kg", json::array()}, {"particles", json::array()}, {"residual_rms_m", json::array()},
+                   {"fit_points_x_m", json::array()}, {"fit_points_z_m", json::array()}};
     for (const HeapState& h : heap) {
       series["blade_front_x_m"].push_back(h.blade_front);
       series["angle_deg"].push_back(h.angle_valid ? json(h.angle_deg) : json(nullptr));
       series["mass_kg"].push_back(h.mass);
       series["particles"].push_back(h.particles);
       series["residual_rms_m"].push_back(h.angle_valid ? json(h.residual_rms) : json(nullptr));
+      series["fit_points_x_m"].push_back(h.point_x);
+      series["fit_points_z_m"].push_back(h.point_z);
     }
     const double analysis_wall = seconds_since(analysis_start);
     const double total_particle_steps = fill_stats.particle_steps + spread_stats.particle_steps + relax_stats.particle_steps;
@@ -524,16 +542,22 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
                         {"blade_front_start_x_m", layout.blade_front_start},
                         {"blade_front_stop_x_m", layout.blade_front_stop},
                         {"width_y_m", layout.width_y}};
+    double crushed_mass = 0.0;
+    for (const Crushed& k : crushed) crushed_mass += k.mass;
+    // Mass balance of the feedstock (the particles after the fill): reservoir + bed + the rest
+    // still in the domain (on the tables, in the heap) + crushed + left the domain.
     result["particles"] = {{"inserted", inserted},
+                           {"spill_removed", spill},
+                           {"spill_removed_mass_kg", spill_mass},
                            {"after_fill", filled.id.size()},
                            {"after_fill_outside_reservoir_x", spilled},
                            {"final", fin.id.size()},
-                           {"removed", inserted - fin.id.size()},
-                           {"removed_mass_kg", feedstock.mass - remaining.mass}};
+                           {"crushed", crushed.size()},
+                           {"left_domain", filled.id.size() - fin.id.size() - crushed.size()},
+                           {"left_domain_mass_kg", feedstock.mass - remaining.mass - crushed_mass},
+                           {"elsewhere_mass_kg", remaining.mass - bed.mass - pocket_after.mass}};
     json crushed_json = json::array();
-    double crushed_mass = 0.0;
     for (const Crushed& k : crushed) {
-      crushed_mass += k.mass;
       crushed_json.push_back({{"id", k.id}, {"diameter_m", k.diameter}, {"time_s", k.time},
                               {"position_m", {k.position.x(), k.position.y(), k.position.z()}},
                               {"blade_front_x_m", k.blade_front}, {"wall", k.wall}});

@@ -124,8 +124,8 @@ TEST(HertzNormal, StiffnessForceAndDampingAgainstPaperEquations) {
 // ---------------------------------------------------------------- cohesion areas
 
 TEST(CohesionArea, LensAreaExactGeometry) {
-  // Spheres R 5 and 4 with centres 3 apart: the circle of intersection lies in the plane through
-  // the small sphere's centre... (x^2 + a^2 = 25, (x-3)^2 + a^2 = 16 -> x = 3, a = 4): A = 16 pi.
+  // Spheres R 5 and 4 with centres 3 apart: x^2 + a^2 = 25 and (x - 3)^2 + a^2 = 16 give x = 3
+  // (the plane through the small sphere's centre) and circle radius a = 4, so A = 16 pi.
   EXPECT_REL_NEAR(pb::lens_area(3.0, 5.0, 4.0), 16.0 * pi, 1e-14);
   EXPECT_REL_NEAR(pb::lens_area(3.0, 4.0, 5.0), 16.0 * pi, 1e-14);
   // Equal spheres R at distance r: circle radius^2 = R^2 - r^2/4.

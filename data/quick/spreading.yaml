@@ -33,12 +33,12 @@ distribution:
   number_fractions: [0.2, 0.2, 0.5, 0.1]
 
 geometry:
-  length_x: 1250.0e-6
-  width_y: 120.0e-6
+  length_x: 1150.0e-6
+  width_y: 100.0e-6
   height_z: 900.0e-6
-  accumulation_length: 400.0e-6
+  accumulation_length: 350.0e-6
   zone_gap: 100.0e-6
-  deposition_length: 450.0e-6
+  deposition_length: 400.0e-6
   blade_width: 100.0e-6
   reservoir_depth: 250.0e-6
   accumulation_start: 150.0e-6
@@ -46,6 +46,7 @@ geometry:
   blade_overrun: 125.0e-6
   fillet_radius: 10.0e-6
   blade_fillet_radius: 2.0e-6
+  blade_clearance: 42.0e-6
 
 timestep: 4.0e-8
 
@@ -58,7 +59,7 @@ crush:
   max_particles: 100
 
 fill:
-  particles: 700
+  particles: 730
   cloud_packing: 0.30
   rest_energy_per_particle: 1.0e-15
   rest_window_s: 0.5e-3
@@ -67,7 +68,7 @@ fill:
 relax:
   rest_energy_per_particle: 1.0e-15
   rest_window_s: 0.5e-3
-  max_time_s: 0.02
+  max_time_s: 0.006
 
 analysis:
   sub_regions: 15
