@@ -41,8 +41,10 @@ nlohmann::json make_summary(const SlipOptions& o, const calibration::SlipConfig&
     j["bracket_deg"] = {r.bracket_low_deg, r.bracket_high_deg};
     nlohmann::json trials = nlohmann::json::array();
     for (const auto& t : r.trials)
-      trials.push_back({{"angle_deg", t.angle_deg}, {"slipped", t.slipped}, {"time_s", t.time},
-                        {"median_displacement_m", t.median_displacement}, {"mean_velocity_m_per_s", t.mean_velocity}});
+      trials.push_back({{"angle_deg", t.angle_deg}, {"slipped", t.slipped}, {"plain_slip", t.plain_slip},
+                        {"time_s", t.time}, {"median_displacement_m", t.median_displacement},
+                        {"first_half_m", t.first_half}, {"second_half_m", t.second_half},
+                        {"mean_velocity_m_per_s", t.mean_velocity}});
     j["trials"] = trials;
   } else {
     j["displacement_onset_deg"] = r.displacement_onset_deg;

@@ -37,25 +37,27 @@ std::string fmt_or_na(const nlohmann::json& j, double scale, const char* f) {
 }
 
 void print_report(const nlohmann::json& summary, const studies::SweepOutcome& o, const std::string& out) {
-  std::printf("powderbed spread: %zu case(s): %zu run, %zu skipped (finished), %zu failed\n", o.cases,
-              o.ran, o.skipped, o.failures.size());
+  std::printf("powderbed spread: %zu case(s): %zu run, %zu skipped (finished), %zu failed\n", o.cases, o.ran,
+              o.skipped, o.failed);
   std::printf("  %-28s %5s %18s %18s %14s %10s\n", "speed x gap", "seeds", "dyn. repose (deg)",
               "reservoir mass", "D before/after", "wall (s)");
   for (const auto& c : summary["cases"]) {
     const auto& a = c["dynamic_repose_deg"];
     const auto& m = c["reservoir_mass_fraction"];
     const auto& d = c["reservoir_mean_diameter_m"];
-    std::printf("  %-28s %5zu %18s %18s %14s %10.0f\n", c["name"].get<std::string>().c_str(), c["seeds"].size(),
-                (fmt_or_na(a["mean"], 1.0, "%.1f") + " +- " + fmt_or_na(a["std"], 1.0, "%.1f")).c_str(),
-                (fmt_or_na(m["mean"], 100.0, "%.1f") + " +- " + fmt_or_na(m["std"], 100.0, "%.1f") + " %").c_str(),
-                (fmt_or_na(d["before"], 1e6, "%.1f") + "/" + fmt_or_na(d["after"], 1e6, "%.1f") + " um").c_str(),
-                c["wall_time_s"].get<double>());
+    std::printf(
+        "  %-28s %5zu %18s %18s %14s %10.0f\n", c["name"].get<std::string>().c_str(), c["seeds"].size(),
+        (fmt_or_na(a["mean"], 1.0, "%.1f") + " +- " + fmt_or_na(a["std"], 1.0, "%.1f")).c_str(),
+        (fmt_or_na(m["mean"], 100.0, "%.1f") + " +- " + fmt_or_na(m["std"], 100.0, "%.1f") + " %").c_str(),
+        (fmt_or_na(d["before"], 1e6, "%.1f") + "/" + fmt_or_na(d["after"], 1e6, "%.1f") + " um").c_str(),
+        c["wall_time_s"].get<double>());
   }
   std::printf("  summary    %s\n", (fs::path(out) / "summary.json").string().c_str());
 }
 
 void run_spread(const SpreadOptions& opts) {
-  const studies::SpreadConfig config = studies::load_spread_config(opts.config, opts.overrides, opts.calibration);
+  const studies::SpreadConfig config =
+      studies::load_spread_config(opts.config, opts.overrides, opts.calibration);
   if (fs::exists(opts.out) && !fs::is_directory(opts.out))
     throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory", "an existing file");
   if (!opts.quiet && !config.timestep.warning.empty())
@@ -69,9 +71,10 @@ void run_spread(const SpreadOptions& opts) {
   so.progress_interval_s = opts.progress_interval;
   const studies::SweepOutcome outcome = studies::run_spread_sweep(config, so);
   if (outcome.rank == 0) print_report(outcome.summary, outcome, opts.out);
-  if (!outcome.failures.empty()) {
-    std::string message = std::to_string(outcome.failures.size()) + " case(s) failed: " + outcome.failures.front();
-    if (outcome.failures.size() > 1) message += " (and more; see the lines above)";
+  if (outcome.failed > 0) {
+    std::string message = std::to_string(outcome.failed) + " case(s) failed";
+    if (!outcome.failures.empty()) message += ": " + outcome.failures.front();
+    if (outcome.failed > 1 || outcome.failures.empty()) message += " (see the lines above)";
     throw std::runtime_error(message);
   }
 }
@@ -81,8 +84,10 @@ void run_spread(const SpreadOptions& opts) {
 void add_spread_command(CLI::App& app) {
   auto opts = std::make_shared<SpreadOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "spread", "Spreading study: blade speeds x layer gaps x seeds; writes DIR/summary.json and DIR/cases/*");
-  cmd->add_option("config", opts->config, "Study file (YAML, SI units), e.g. data/quick/spreading.yaml")->required();
+      "spread",
+      "Spreading study: blade speeds x layer gaps x seeds; writes DIR/summary.json and DIR/cases/*");
+  cmd->add_option("config", opts->config, "Study file (YAML, SI units), e.g. data/quick/spreading.yaml")
+      ->required();
   cmd->add_option("--out", opts->out, "Output directory (finished cases in it are skipped)")->required();
   cmd->add_option("--set", opts->overrides,
                   "Override a config value, e.g. --set sweep.seeds=1 (repeatable; dotted KEY)")
@@ -90,7 +95,8 @@ void add_spread_command(CLI::App& app) {
       ->type_name("KEY=VALUE");
   cmd->add_option("--calibration", opts->calibration,
                   "Calibration result folder: DIR/summary.json's `parameters` set materials.powder");
-  cmd->add_option("--threads", opts->threads, "Threads of this process (default: all)")->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", opts->threads, "Threads of this process (default: all)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--jobs", opts->jobs,
                   "Cases run at once, sharing the threads (default: one case per thread)")
       ->check(CLI::PositiveNumber);

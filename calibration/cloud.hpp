@@ -27,6 +27,6 @@ std::vector<InsertedSphere> axisymmetric_cloud(const AxisymmetricRegion& region,
                                                const std::vector<double>& diameters,
                                                const std::vector<double>& number_fractions,
                                                std::uint64_t seed,
-                                               std::size_t attempts_per_particle = 5000);
+                                               std::size_t attempts_per_particle = 20000);
 
 }  // namespace pb::calibration

@@ -232,10 +232,11 @@ SlipConfig parse_slip_config(const io::YamlDocument& doc) {
   s.settle = read_settle(root, s.settle);
   if (root.has("onset")) {
     const MapReader m = root.map("onset");
-    m.allow_only({"method", "slip_distance_diameters", "check_interval", "bisection", "ramp"});
+    m.allow_only({"method", "slip_distance_diameters", "slip_velocity", "check_interval", "bisection", "ramp"});
     s.method = m.choice("method", {"bisection", "ramp"}, "bisection") == "ramp" ? SlipSetup::Method::ramp
                                                                               : SlipSetup::Method::bisection;
     s.slip_distance_diameters = m.number_or("slip_distance_diameters", s.slip_distance_diameters, Range::positive());
+    s.slip_velocity = m.number_or("slip_velocity", s.slip_velocity, Range::non_negative());
     s.check_interval = m.number_or("check_interval", s.check_interval, Range::positive());
     if (m.has("bisection")) {
       const MapReader b = m.map("bisection");

@@ -98,6 +98,7 @@ void validate(const SlipSetup& s) {
               s.settle.max_time > s.settle.rest_window,
           "settle: rest_energy_per_particle and rest_window must be > 0 and max_time > rest_window");
   require(s.slip_distance_diameters > 0.0, "slip_distance_diameters must be > 0");
+  require(s.slip_velocity >= 0.0, "slip_velocity must be >= 0");
   require(s.check_interval > 0.0, "check_interval must be > 0");
   require(s.low_deg >= 0.0 && s.low_deg < s.high_deg && s.high_deg <= 90.0, "bisection needs 0 <= low_deg < high_deg <= 90");
   require(s.tolerance_deg > 0.0, "tolerance_deg must be > 0");
@@ -123,25 +124,42 @@ SlipTrial slip_trial(const Simulation& settled, const SlipSetup& setup, double m
     g.initial = tilted(angle_deg);
   }
   sim->set_gravity(g);
-  const double duration =
-      (setup.trial_rate_deg_per_s > 0.0 ? angle_deg / setup.trial_rate_deg_per_s : 0.0) + setup.hold_time;
+  const double dt = sim->timestep();
+  const double tilt_time = setup.trial_rate_deg_per_s > 0.0 ? angle_deg / setup.trial_rate_deg_per_s : 0.0;
   const Vec3 dir = down_slope();
   const double slip = setup.slip_distance_diameters * mean_diameter;
   LayerTracker tracker(*sim);
-  const std::int64_t per_check = steps_for(setup.check_interval, sim->timestep());
+  const std::int64_t per_check = steps_for(setup.check_interval, dt);
+  // Checks fall on whole multiples of per_check steps; the hold's start, middle and end are the
+  // first checks at or after tilt_time, tilt_time + hold / 2 and tilt_time + hold.
+  const auto checks_until = [&](double t) {
+    return static_cast<std::int64_t>(std::ceil(t / (per_check * dt) - 1e-9));
+  };
+  const std::int64_t c_start = checks_until(tilt_time);
+  const std::int64_t c_mid = std::max(c_start + 1, checks_until(tilt_time + 0.5 * setup.hold_time));
+  const std::int64_t c_end = std::max(c_mid + 1, checks_until(tilt_time + setup.hold_time));
   SlipTrial t;
   t.angle_deg = angle_deg;
-  while (sim->time() - t0 < duration - 0.5 * sim->timestep()) {
+  double d_start = 0.0, d_mid = 0.0;
+  for (std::int64_t c = 1; c <= c_end; ++c) {
     t.particle_steps += static_cast<double>(sim->particles().size()) * static_cast<double>(per_check);
     sim->run(per_check);
     tracker.update(*sim);
     t.median_displacement = tracker.median_displacement(*sim, dir);
-    t.history.push_back({sim->time() - t0, g.tilt_angle(sim->time()) / degree + (setup.trial_rate_deg_per_s > 0.0 ? 0.0 : angle_deg),
-                         t.median_displacement, mean_velocity(*sim, dir)});
+    const double angle_now = setup.trial_rate_deg_per_s > 0.0 ? g.tilt_angle(sim->time()) / degree : angle_deg;
+    t.history.push_back({sim->time() - t0, angle_now, t.median_displacement, mean_velocity(*sim, dir)});
+    if (c == c_start) d_start = t.median_displacement;
+    if (c == c_mid) d_mid = t.median_displacement;
     if (t.median_displacement > slip) {
-      t.slipped = true;
+      t.slipped = t.plain_slip = true;
       break;
     }
+  }
+  if (!t.plain_slip) {
+    t.first_half = d_mid - d_start;
+    t.second_half = t.median_displacement - d_mid;
+    const double second_duration = (c_end - c_mid) * per_check * dt;
+    t.slipped = t.second_half >= t.first_half && t.second_half >= setup.slip_velocity * second_duration;
   }
   t.time = sim->time() - t0;
   t.mean_velocity = mean_velocity(*sim, dir);

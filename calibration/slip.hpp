@@ -5,9 +5,14 @@
 //
 // Two onset definitions:
 //  - bisection (default): independent trials from the same settled layer, each tilting gravity to
-//    a fixed angle at trial_rate and holding it; a trial slips when the median down-slope
-//    displacement of the particles exceeds slip_distance within the hold. The angle is the middle
-//    of the final bracket [highest angle that held, lowest that slipped].
+//    a fixed angle at trial_rate and holding it. A trial slips when the layer's motion does not die
+//    out: at the end of the hold, the median down-slope displacement of the particles over the
+//    hold's second half is at least that over its first half (steady or accelerating motion; a
+//    layer that only creeps after the tilt slows down) and its rate is above slip_velocity; or, at any time,
+//    the median displacement passes slip_distance (a plain slip, which ends the trial early).
+//    The angle is the middle of the final bracket [highest angle that held, lowest that slipped].
+//    (A fixed displacement within the hold alone would be an acceleration threshold: a layer just
+//    past the onset accelerates slowly from rest and covers little ground in a short hold.)
 //  - ramp: one run tilting at ramp_rate; the onset is the tilt at which the mass-mean down-slope
 //    velocity first exceeds velocity_threshold and stays above it for velocity_window. The tilt at
 //    which the median displacement passes slip_distance is reported beside it.
@@ -36,7 +41,8 @@ struct SlipSetup {
   SlipLayer layer;
   SettleSpec settle;  // of the layer on the flat plate
   enum class Method { bisection, ramp } method = Method::bisection;
-  double slip_distance_diameters = 1.0;  // median down-slope displacement that counts as slipping
+  double slip_distance_diameters = 0.5;  // median down-slope displacement that is a plain slip
+  double slip_velocity = 1e-4;           // m/s: slower motion over the hold's second half is creep
   double check_interval = 2e-5;          // s between displacement / velocity checks
   // Bisection.
   double low_deg = 0.0;        // assumed to hold
@@ -64,8 +70,11 @@ struct SlipTrial {
   bool slipped = false;
   double time = 0.0;  // s simulated in the trial
   double particle_steps = 0.0;
-  double median_displacement = 0.0;  // m down-slope at the end
+  double median_displacement = 0.0;  // m down-slope at the end (since the trial began)
   double mean_velocity = 0.0;        // m/s down-slope at the end
+  double first_half = 0.0;   // m, median displacement over the first half of the hold
+  double second_half = 0.0;  // m, over the second half (slip if >= first_half, at >= slip_velocity)
+  bool plain_slip = false;   // ended early: the median displacement passed slip_distance
   std::vector<SlipSample> history;   // every check_interval
 };
 

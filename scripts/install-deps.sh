@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libhdf5-dev libnlopt-cxx-dev libnlopt-dev
   libgtest-dev libcli11-dev nlohmann-json3-dev libomp-dev
   python3 python3-matplotlib python3-h5py python3-numpy
+  libopenmpi-dev openmpi-bin python3-yaml
 )
 # Optional extras for the LIGGGHTS side-by-side benchmark (bench/liggghts); not needed to build or test.
 if [ "${POWDERBED_WITH_LIGGGHTS:-0}" = "1" ]; then

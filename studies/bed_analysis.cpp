@@ -57,8 +57,10 @@ BedProfile analyze_bed(const std::vector<Vec3>& positions, const std::vector<dou
   for (std::size_t i : in_pocket) {
     const Vec3& p = positions[i];
     const double r = radii[i];
-    const long k = std::min<long>(n_slices - 1, static_cast<long>(std::floor((p.x() - region.x_begin) / slice_length)));
-    const long ix_lo = std::max(k * nx_slice, static_cast<long>(std::ceil((p.x() - r - region.x_begin) / cx - 0.5)));
+    const long k =
+        std::min<long>(n_slices - 1, static_cast<long>(std::floor((p.x() - region.x_begin) / slice_length)));
+    const long ix_lo =
+        std::max(k * nx_slice, static_cast<long>(std::ceil((p.x() - r - region.x_begin) / cx - 0.5)));
     const long ix_hi = std::min((k + 1) * nx_slice - 1,
                                 static_cast<long>(std::floor((p.x() + r - region.x_begin) / cx - 0.5)));
     const long iy_lo = static_cast<long>(std::ceil((p.y() - r - region.y_min) / cy - 0.5));

@@ -46,11 +46,11 @@ struct BedRegion {
 struct BedSlice {
   double x_begin = 0.0, x_end = 0.0;
   std::size_t particles = 0;
-  double mass = 0.0;                // kg
-  double mean_diameter = 0.0;       // m, 0 if empty
-  double layer_thickness = 0.0;     // m, 0 if empty
-  double relative_density = 0.0;    // -, 0 if empty
-  double coverage = 0.0;            // fraction of the columns with a particle above them
+  double mass = 0.0;                  // kg
+  double mean_diameter = 0.0;         // m, 0 if empty
+  double layer_thickness = 0.0;       // m, 0 if empty
+  double relative_density = 0.0;      // -, 0 if empty
+  double coverage = 0.0;              // fraction of the columns with a particle above them
   std::size_t surface_particles = 0;  // distinct particles seen from above
 };
 
@@ -84,10 +84,10 @@ PowderSample analyze_powder(const std::vector<double>& radii, const std::vector<
 
 // ---------------------------------------------------------------- heap in front of the blade
 struct HeapRegion {
-  double blade_front = 0.0;       // x of the blade's leading face now
-  double blade_bottom = 0.0;      // z of its lower edge
-  double window = 0.0;            // m ahead of the blade searched for the heap's free surface
-  double min_displacement = 0.0;  // m moved in +x since the blade started to count as heap
+  double blade_front = 0.0;                       // x of the blade's leading face now
+  double blade_bottom = 0.0;                      // z of its lower edge
+  double window = 0.0;                            // m ahead of the blade searched for the heap's free surface
+  double min_displacement = 0.0;                  // m moved in +x since the blade started to count as heap
   calibration::ReposeExtractorOptions extractor;  // bands, points, resolution, window; the axis
                                                   // and direction are set here
 };
@@ -97,10 +97,10 @@ struct HeapState {
   std::size_t particles = 0;
   double mass = 0.0;  // kg
   bool angle_valid = false;
-  std::string problem;       // why the angle is not valid
-  double angle_deg = 0.0;    // dynamic angle of repose of the heap's front slope
-  double residual_rms = 0.0; // m, of the five points about the fitted line
-  double top_height = 0.0;   // m, smoothed profile maximum (absolute z)
+  std::string problem;        // why the angle is not valid
+  double angle_deg = 0.0;     // dynamic angle of repose of the heap's front slope
+  double residual_rms = 0.0;  // m, of the five points about the fitted line
+  double top_height = 0.0;    // m, smoothed profile maximum (absolute z)
   double toe_height = 0.0;
   double slope_begin = 0.0, slope_end = 0.0;  // m ahead of the blade: where the five points lie
   std::vector<double> point_x, point_z;       // the fitted points: x (absolute) and z, m

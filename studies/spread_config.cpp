@@ -15,17 +15,17 @@
 
 namespace pb::studies {
 
+using io::describe_node;
 using io::InputError;
 using io::Location;
 using io::MapReader;
 using io::Range;
-using io::describe_node;
 
 namespace {
 
-const char* const material_keys[] = {"density",          "youngs_modulus",         "poisson_ratio",
-                                     "restitution",      "sliding_friction",       "rolling_friction",
-                                     "cohesion_energy_density"};
+const char* const material_keys[] = {
+    "density",          "youngs_modulus",   "poisson_ratio",          "restitution",
+    "sliding_friction", "rolling_friction", "cohesion_energy_density"};
 
 // The same schema as a scene's materials (io/scene.cpp).
 Material read_material(const std::string& name, const MapReader& m) {
@@ -40,9 +40,8 @@ Material read_material(const std::string& name, const MapReader& m) {
   out.sliding_friction = m.number("sliding_friction", Range::non_negative());
   out.rolling_friction = m.number("rolling_friction", Range::non_negative());
   out.cohesion_energy_density = m.number("cohesion_energy_density", Range::non_negative());
-  out.cohesion_model = m.choice("cohesion_model", {"sjkr", "sjkr2"}, "sjkr") == "sjkr2"
-                           ? CohesionModel::sjkr2
-                           : CohesionModel::sjkr;
+  out.cohesion_model = m.choice("cohesion_model", {"sjkr", "sjkr2"}, "sjkr") == "sjkr2" ? CohesionModel::sjkr2
+                                                                                        : CohesionModel::sjkr;
   return out;
 }
 
@@ -59,7 +58,8 @@ std::string significant(double x) {
 RestCriterion read_rest(const MapReader& m, const RestCriterion& fallback) {
   m.allow_only({"rest_energy_per_particle", "rest_window_s", "max_time_s"});
   RestCriterion r;
-  r.energy_per_particle = m.number_or("rest_energy_per_particle", fallback.energy_per_particle, Range::positive());
+  r.energy_per_particle =
+      m.number_or("rest_energy_per_particle", fallback.energy_per_particle, Range::positive());
   r.window = m.number_or("rest_window_s", fallback.window, Range::positive());
   r.max_time = m.number_or("max_time_s", fallback.max_time, Range::positive());
   if (!(r.max_time > r.window))
@@ -75,9 +75,9 @@ SpreadingGeometry read_geometry(const MapReader& root) {
   if (m.has("layer_gap"))
     throw m.error("layer_gap", "no layer_gap here: the layer gap is swept (sweep.layer_gaps_m)",
                   describe_node(m.value("layer_gap")));
-  m.allow_only({"length_x", "width_y", "height_z", "accumulation_length", "zone_gap",
-                "deposition_length", "blade_width", "reservoir_depth", "accumulation_start",
-                "blade_start_clearance", "fillet_radius", "blade_fillet_radius", "blade_clearance", "blade_overrun"});
+  m.allow_only({"length_x", "width_y", "height_z", "accumulation_length", "zone_gap", "deposition_length",
+                "blade_width", "reservoir_depth", "accumulation_start", "blade_start_clearance",
+                "fillet_radius", "blade_fillet_radius", "blade_clearance", "blade_overrun"});
   const Range pos = Range::positive(), nonneg = Range::non_negative();
   g.length_x = m.number_or("length_x", g.length_x, pos);
   g.width_y = m.number_or("width_y", g.width_y, pos);
@@ -120,7 +120,8 @@ std::vector<std::uint64_t> read_seeds(const MapReader& sweep) {
   const YAML::Node node = sweep.value("seeds");
   if (node.IsSequence()) {
     if (sweep.has("first_seed"))
-      throw sweep.error("first_seed", "no first_seed with a list of seeds", describe_node(sweep.value("first_seed")));
+      throw sweep.error("first_seed", "no first_seed with a list of seeds",
+                        describe_node(sweep.value("first_seed")));
     for (std::size_t k = 0; k < node.size(); ++k) {
       std::uint64_t v = 0;
       bool ok = node[k].IsScalar();
@@ -132,8 +133,9 @@ std::vector<std::uint64_t> read_seeds(const MapReader& sweep) {
         }
       }
       if (!ok || node[k].Scalar().find_first_not_of("0123456789") != std::string::npos)
-        throw InputError(sweep.location_of(sweep.child_path("seeds") + "[" + std::to_string(k) + "]", node[k]),
-                         "a non-negative integer seed", describe_node(node[k]));
+        throw InputError(
+            sweep.location_of(sweep.child_path("seeds") + "[" + std::to_string(k) + "]", node[k]),
+            "a non-negative integer seed", describe_node(node[k]));
       if (std::find(seeds.begin(), seeds.end(), v) != seeds.end())
         throw sweep.error("seeds", "distinct seeds", describe_node(node));
       seeds.push_back(v);
@@ -201,7 +203,8 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
     throw InputError(Location{doc.file, "materials.powder", 0},
                      "a materials.powder map for the calibration to set", "nothing");
   std::string expected = "a material parameter (";
-  for (std::size_t k = 0; k < std::size(material_keys); ++k) expected += (k ? ", " : "") + std::string(material_keys[k]);
+  for (std::size_t k = 0; k < std::size(material_keys); ++k)
+    expected += (k ? ", " : "") + std::string(material_keys[k]);
   expected += ")";
   std::vector<std::string> keys;
   for (const auto& [key, value] : j["parameters"].items()) {
@@ -240,9 +243,10 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
     c.wall = read_material("wall", mats.map("wall"));
     c.wall_is_powder = false;
     if (c.wall.cohesion_model != c.powder.cohesion_model)
-      throw mats.map("wall").error("cohesion_model",
-                                   std::string("the powder's cohesion model (") + to_string(c.powder.cohesion_model) + ")",
-                                   to_string(c.wall.cohesion_model));
+      throw mats.map("wall").error(
+          "cohesion_model",
+          std::string("the powder's cohesion model (") + to_string(c.powder.cohesion_model) + ")",
+          to_string(c.wall.cohesion_model));
   } else {
     c.wall = c.powder;
     c.wall.name = "wall";
@@ -254,7 +258,8 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   c.diameters = dist.numbers("diameters", Range::positive());
   c.number_fractions = dist.numbers("number_fractions", Range::closed(0.0, 1.0));
   if (c.number_fractions.size() != c.diameters.size())
-    throw dist.error("number_fractions", "one fraction per diameter (" + std::to_string(c.diameters.size()) + ")",
+    throw dist.error("number_fractions",
+                     "one fraction per diameter (" + std::to_string(c.diameters.size()) + ")",
                      describe_node(dist.value("number_fractions")));
   const double sum = std::accumulate(c.number_fractions.begin(), c.number_fractions.end(), 0.0);
   if (std::abs(sum - 1.0) > 1e-6)
@@ -285,7 +290,8 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
     const MapReader m = root.map("crush");
     m.allow_only({"remove", "max_particles"});
     c.crush.remove = m.boolean_or("remove", true);
-    if (m.has("max_particles")) c.crush.max_particles = static_cast<std::size_t>(m.integer("max_particles", 0, 1000000));
+    if (m.has("max_particles"))
+      c.crush.max_particles = static_cast<std::size_t>(m.integer("max_particles", 0, 1000000));
   }
 
   // Fill.
@@ -299,11 +305,13 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
     RestCriterion defaults;
     defaults.max_time = 0.05;
     RestCriterion r;
-    r.energy_per_particle = f.number_or("rest_energy_per_particle", defaults.energy_per_particle, Range::positive());
+    r.energy_per_particle =
+        f.number_or("rest_energy_per_particle", defaults.energy_per_particle, Range::positive());
     r.window = f.number_or("rest_window_s", defaults.window, Range::positive());
     r.max_time = f.number_or("max_time_s", defaults.max_time, Range::positive());
     if (!(r.max_time > r.window))
-      throw f.error("max_time_s", "a time above rest_window_s = " + io::format_number(r.window), io::format_number(r.max_time));
+      throw f.error("max_time_s", "a time above rest_window_s = " + io::format_number(r.window),
+                    io::format_number(r.max_time));
     c.fill_rest = r;
     // The cloud must fit under the domain's top.
     double mean_volume = 0.0;
@@ -312,11 +320,12 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
     const double area = c.geometry.accumulation_length * c.geometry.width_y;
     const double height = static_cast<double>(c.particles) * mean_volume / (c.cloud_packing * area);
     if (height > c.geometry.height_z - d_max)
-      throw f.error("particles",
-                    "a cloud (" + io::format_number(height) + " m high at cloud_packing " +
-                        io::format_number(c.cloud_packing) + ") below the domain top height_z - largest diameter = " +
-                        io::format_number(c.geometry.height_z - d_max) + " m: fewer particles or a denser cloud",
-                    std::to_string(c.particles));
+      throw f.error(
+          "particles",
+          "a cloud (" + io::format_number(height) + " m high at cloud_packing " +
+              io::format_number(c.cloud_packing) + ") below the domain top height_z - largest diameter = " +
+              io::format_number(c.geometry.height_z - d_max) + " m: fewer particles or a denser cloud",
+          std::to_string(c.particles));
   }
   c.relax_rest = root.has("relax") ? read_rest(root.map("relax"), RestCriterion{}) : RestCriterion{};
 
@@ -331,10 +340,12 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
     s.heap_window = a.number_or("heap_window_m", s.heap_window, Range::positive());
     s.heap_sample_distance = a.number_or("heap_sample_distance_m", s.heap_sample_distance, Range::positive());
     s.heap_min_displacement = a.number_or("heap_min_displacement_m", 0.0, Range::positive());
-    s.steady_from_fraction = a.number_or("steady_from_fraction", s.steady_from_fraction, Range::closed(0.0, 1.0));
+    s.steady_from_fraction =
+        a.number_or("steady_from_fraction", s.steady_from_fraction, Range::closed(0.0, 1.0));
     s.steady_to_fraction = a.number_or("steady_to_fraction", s.steady_to_fraction, Range::closed(0.0, 1.0));
     if (!(s.steady_to_fraction > s.steady_from_fraction))
-      throw a.error("steady_to_fraction", "a fraction above steady_from_fraction", io::format_number(s.steady_to_fraction));
+      throw a.error("steady_to_fraction", "a fraction above steady_from_fraction",
+                    io::format_number(s.steady_to_fraction));
     if (a.has("heap_extractor")) {
       const MapReader e = a.map("heap_extractor");
       e.allow_only({"points", "band_low", "band_high", "resolution_m", "point_window_m"});
@@ -375,8 +386,9 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   if (c.geometry.width_y < 2.0 * (d_max + skin)) {
     Location where = root.location("geometry");
     where.key = "geometry.width_y";
-    throw InputError(where, "a periodic width >= " + io::format_number(2.0 * (d_max + skin)) +
-                                " m (twice the largest diameter + skin)",
+    throw InputError(where,
+                     "a periodic width >= " + io::format_number(2.0 * (d_max + skin)) +
+                         " m (twice the largest diameter + skin)",
                      io::format_number(c.geometry.width_y));
   }
   return c;

@@ -22,12 +22,12 @@ struct RestCriterion {
 
 struct SpreadAnalysisSettings {
   int sub_regions = 15;
-  double surface_cell = 0.0;          // m; <= 0: a quarter of the smallest diameter
-  double heap_window = 800e-6;        // m ahead of the blade searched for the heap's surface
-  double heap_sample_distance = 25e-6;  // m of blade travel between heap samples
-  double heap_min_displacement = 0.0;   // m; <= 0: one mean diameter of the distribution
-  double steady_from_fraction = 0.5;  // the steady angle: blade front in this part of the
-  double steady_to_fraction = 1.0;    // accumulation zone (fractions of its length)
+  double surface_cell = 0.0;                      // m; <= 0: a quarter of the smallest diameter
+  double heap_window = 800e-6;                    // m ahead of the blade searched for the heap's surface
+  double heap_sample_distance = 25e-6;            // m of blade travel between heap samples
+  double heap_min_displacement = 0.0;             // m; <= 0: one mean diameter of the distribution
+  double steady_from_fraction = 0.5;              // the steady angle: blade front in this part of the
+  double steady_to_fraction = 1.0;                // accumulation zone (fractions of its length)
   calibration::ReposeExtractorOptions extractor;  // points, bands, resolution, point window
 };
 
@@ -50,16 +50,16 @@ struct SpreadCase {
 
 struct SpreadConfig {
   std::string file;
-  std::string calibration_source;  // DIR/summary.json whose parameters were applied, or ""
+  std::string calibration_source;             // DIR/summary.json whose parameters were applied, or ""
   std::vector<std::string> calibration_keys;  // the parameters taken from it
-  std::string resolved_yaml;       // the config after --set and --calibration (rerun it)
-  std::string case_yaml;           // resolved_yaml without `sweep` and `description`: what a
-                                   // case's result depends on besides (speed, gap, seed)
+  std::string resolved_yaml;                  // the config after --set and --calibration (rerun it)
+  std::string case_yaml;                      // resolved_yaml without `sweep` and `description`: what a
+                                              // case's result depends on besides (speed, gap, seed)
   std::string description;
 
   Material powder;
-  Material wall;            // the blade, the tables and the floor
-  bool wall_is_powder = true;  // no `materials.wall`: the walls use the powder's material
+  Material wall;                         // the blade, the tables and the floor
+  bool wall_is_powder = true;            // no `materials.wall`: the walls use the powder's material
   std::vector<double> diameters;         // m
   std::vector<double> number_fractions;  // sum to 1
   SpreadingGeometry geometry;            // layer_gap is set per case
@@ -81,7 +81,7 @@ struct SpreadConfig {
   std::vector<double> layer_gaps;    // m
   std::vector<std::uint64_t> seeds;
 
-  double mean_diameter() const;  // number mean of the distribution
+  double mean_diameter() const;           // number mean of the distribution
   std::vector<SpreadCase> cases() const;  // speeds x gaps x seeds, in that nesting order
   SpreadingGeometry geometry_for(const SpreadCase& c) const;
 };

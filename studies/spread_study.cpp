@@ -5,11 +5,11 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cstdarg>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -58,7 +58,6 @@ std::string format(const char* fmt, ...) {
 }
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
 
 // ---------------------------------------------------------------- particle arrays
 
@@ -109,15 +108,16 @@ class SnapshotRecorder {
 
 // ---------------------------------------------------------------- HDF5 result
 
-using io::detail::H5Handle;
 using io::detail::h5_check;
+using io::detail::H5Handle;
 
 void h5_array(hid_t group, const char* name, hid_t type, const void* data, hsize_t rows, hsize_t columns) {
   const hsize_t dims[2] = {rows, columns};
   H5Handle space(H5Screate_simple(columns > 1 ? 2 : 1, dims, nullptr), H5Sclose, "create a dataspace");
   H5Handle set(H5Dcreate2(group, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
                std::string("create dataset ") + name);
-  if (rows > 0) h5_check(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), std::string("write ") + name);
+  if (rows > 0)
+    h5_check(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), std::string("write ") + name);
 }
 
 void h5_vectors(hid_t group, const char* name, const std::vector<Vec3>& v) {
@@ -134,7 +134,9 @@ void h5_attribute(hid_t object, const char* name, hid_t type, const void* value)
   h5_check(H5Awrite(attr, type, value), std::string("write attribute ") + name);
 }
 
-void h5_double(hid_t object, const char* name, double v) { h5_attribute(object, name, H5T_NATIVE_DOUBLE, &v); }
+void h5_double(hid_t object, const char* name, double v) {
+  h5_attribute(object, name, H5T_NATIVE_DOUBLE, &v);
+}
 
 void h5_string(hid_t object, const char* name, const std::string& text) {
   H5Handle type(io::detail::h5_string_type(), H5Tclose, "create a string type");
@@ -202,7 +204,8 @@ struct StageStats {
 // Progress reporting of one stage.
 class StageClock {
  public:
-  StageClock(const Simulation& sim, const CaseRunOptions& o) : o_(o), start_(Clock::now()), t0_(sim.time()), s0_(sim.step_count()) {
+  StageClock(const Simulation& sim, const CaseRunOptions& o)
+      : o_(o), start_(Clock::now()), t0_(sim.time()), s0_(sim.step_count()) {
     next_report_ = o.progress_interval_s;
   }
   void advanced(std::int64_t steps, std::size_t particles) {
@@ -237,25 +240,23 @@ class StageClock {
   double next_report_;
 };
 
-StageStats settle_stage(Simulation& sim, const RestCriterion& rest, const char* stage,
-                        const SpreadCase& c, const CaseRunOptions& o, SnapshotRecorder& snaps,
-                        double blade_front) {
+StageStats settle_stage(Simulation& sim, const RestCriterion& rest, const char* stage, const SpreadCase& c,
+                        const CaseRunOptions& o, SnapshotRecorder& snaps, double blade_front) {
   StageClock clock(sim, o);
   std::int64_t last_step = sim.step_count();
   const double t0 = sim.time();
-  const SettleResult r = settle(sim, rest.energy_per_particle, rest.window, rest.max_time,
-                                [&](const SettleResult& s) {
-                                  clock.advanced(sim.step_count() - last_step, sim.particles().size());
-                                  last_step = sim.step_count();
-                                  snaps.offer(sim, stage, blade_front);
-                                  if (clock.report_due())
-                                    log_line(o, format("%s: %s t = %.4g s (%.0f %% of at most %.3g s), "
-                                                       "KE/particle %.3g J, %.3g particle-steps/s",
-                                                       c.name.c_str(), stage, sim.time() - t0,
-                                                       100.0 * (sim.time() - t0) / rest.max_time,
-                                                       rest.max_time, s.kinetic_energy_per_particle,
-                                                       clock.rate()));
-                                });
+  const SettleResult r =
+      settle(sim, rest.energy_per_particle, rest.window, rest.max_time, [&](const SettleResult& s) {
+        clock.advanced(sim.step_count() - last_step, sim.particles().size());
+        last_step = sim.step_count();
+        snaps.offer(sim, stage, blade_front);
+        if (clock.report_due())
+          log_line(o,
+                   format("%s: %s t = %.4g s (%.0f %% of at most %.3g s), "
+                          "KE/particle %.3g J, %.3g particle-steps/s",
+                          c.name.c_str(), stage, sim.time() - t0, 100.0 * (sim.time() - t0) / rest.max_time,
+                          rest.max_time, s.kinetic_energy_per_particle, clock.rate()));
+      });
   return clock.finish(sim, r.settled);
 }
 
@@ -370,75 +371,75 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
   const char* stage = "fill";
 
   auto body = [&]() -> json {
-  // ---- fill
-  FillSettings fill;
-  fill.count = cfg.particles;
-  fill.seed = c.seed;
-  fill.diameters = cfg.diameters;
-  fill.number_fractions = cfg.number_fractions;
-  fill.material = 0;
-  fill.cloud_packing = cfg.cloud_packing;
-  insert_fill_cloud(sim, layout, fill);
-  const std::size_t inserted = sim.particles().size();
-  sim.prepare();
-  const StageStats fill_stats = settle_stage(sim, cfg.fill_rest, "fill", c, o, snaps, blade_front());
-  if (!fill_stats.settled)
-    log_line(o, format("%s: warning: the fill did not come to rest within %.3g s", c.name.c_str(),
-                       cfg.fill_rest.max_time));
-  // Powder that slumped off the pile over the tables (or into the deposition pocket) is not
-  // feedstock of the reservoir: it is removed so that the bed holds only spread powder.
-  std::size_t spill = 0;
-  double spill_mass = 0.0;
-  if (cfg.remove_spill) {
-    Particles& P = sim.particles();
-    for (std::size_t i = 0; i < P.size(); ++i) {
-      const double x = P.position[i].x();
-      if (x >= layout.accumulation_begin && x < layout.accumulation_end) continue;
-      ++spill;
-      spill_mass += P.mass[i];
-      P.position[i].z() = layout.domain.max.z() + 1.0;  // outside: dropped by the rebuild
+    // ---- fill
+    FillSettings fill;
+    fill.count = cfg.particles;
+    fill.seed = c.seed;
+    fill.diameters = cfg.diameters;
+    fill.number_fractions = cfg.number_fractions;
+    fill.material = 0;
+    fill.cloud_packing = cfg.cloud_packing;
+    insert_fill_cloud(sim, layout, fill);
+    const std::size_t inserted = sim.particles().size();
+    sim.prepare();
+    const StageStats fill_stats = settle_stage(sim, cfg.fill_rest, "fill", c, o, snaps, blade_front());
+    if (!fill_stats.settled)
+      log_line(o, format("%s: warning: the fill did not come to rest within %.3g s", c.name.c_str(),
+                         cfg.fill_rest.max_time));
+    // Powder that slumped off the pile over the tables (or into the deposition pocket) is not
+    // feedstock of the reservoir: it is removed so that the bed holds only spread powder.
+    std::size_t spill = 0;
+    double spill_mass = 0.0;
+    if (cfg.remove_spill) {
+      Particles& P = sim.particles();
+      for (std::size_t i = 0; i < P.size(); ++i) {
+        const double x = P.position[i].x();
+        if (x >= layout.accumulation_begin && x < layout.accumulation_end) continue;
+        ++spill;
+        spill_mass += P.mass[i];
+        P.position[i].z() = layout.domain.max.z() + 1.0;  // outside: dropped by the rebuild
+      }
+      if (spill > 0) sim.prepare();
     }
-    if (spill > 0) sim.prepare();
-  }
-  const Arrays filled = arrays_of(sim);
-  const PowderSample feedstock = analyze_powder(filled.radius, filled.mass);
-  // The reservoir: what lies below the blade's path over the accumulation zone.
-  const ReservoirRegion reservoir{layout.accumulation_begin, layout.accumulation_end, layout.blade_bottom};
-  const PowderSample pocket_before = analyze_reservoir(filled.position, filled.radius, filled.mass, reservoir);
-  std::size_t spilled = 0;  // fill particles already past the reservoir (on the middle table or beyond)
-  for (const Vec3& x : filled.position)
-    if (x.x() >= layout.accumulation_end || x.x() < layout.accumulation_begin) ++spilled;
-  std::vector<double> start_x(static_cast<std::size_t>(sim.particles().next_id),
-                              std::numeric_limits<double>::quiet_NaN());
-  for (std::size_t i = 0; i < filled.id.size(); ++i) start_x[filled.id[i]] = filled.position[i].x();
+    const Arrays filled = arrays_of(sim);
+    const PowderSample feedstock = analyze_powder(filled.radius, filled.mass);
+    // The reservoir: what lies below the blade's path over the accumulation zone.
+    const ReservoirRegion reservoir{layout.accumulation_begin, layout.accumulation_end, layout.blade_bottom};
+    const PowderSample pocket_before =
+        analyze_reservoir(filled.position, filled.radius, filled.mass, reservoir);
+    std::size_t spilled = 0;  // fill particles already past the reservoir (on the middle table or beyond)
+    for (const Vec3& x : filled.position)
+      if (x.x() >= layout.accumulation_end || x.x() < layout.accumulation_begin) ++spilled;
+    std::vector<double> start_x(static_cast<std::size_t>(sim.particles().next_id),
+                                std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t i = 0; i < filled.id.size(); ++i) start_x[filled.id[i]] = filled.position[i].x();
 
-  // ---- spread
-  stage = "spread";
-  const double speed = c.blade_speed;
-  const double travel = layout.blade_front_stop - layout.blade_front_start;
-  const double duration = travel / speed;
-  const double spread_t0 = sim.time();
-  sim.set_wall_velocity(layout.blade, Vec3(speed, 0.0, 0.0), spread_t0 + duration);
-  const auto spread_steps = static_cast<std::int64_t>(std::ceil(duration / dt * (1.0 - 1e-12)));
-  const std::int64_t sample_every =
-      std::max<std::int64_t>(1, std::llround(cfg.analysis.heap_sample_distance / (speed * dt)));
-  std::vector<HeapState> heap;
-  std::vector<double> heap_time;
-  std::vector<Crushed> crushed;
-  HeapRegion heap_region;
-  heap_region.blade_bottom = layout.blade_bottom;
-  heap_region.window = cfg.analysis.heap_window;
-  heap_region.min_displacement = cfg.analysis.heap_min_displacement;
-  heap_region.extractor = cfg.analysis.extractor;
-  auto sample_heap = [&] {
-    const Arrays a = arrays_of(sim);
-    std::vector<double> moved(a.id.size());
-    for (std::size_t i = 0; i < a.id.size(); ++i) moved[i] = a.position[i].x() - start_x[a.id[i]];
-    heap_region.blade_front = blade_front();
-    heap.push_back(analyze_heap(a.position, a.radius, a.mass, moved, heap_region));
-    heap_time.push_back(sim.time() - spread_t0);
-  };
-  {
+    // ---- spread
+    stage = "spread";
+    const double speed = c.blade_speed;
+    const double travel = layout.blade_front_stop - layout.blade_front_start;
+    const double duration = travel / speed;
+    const double spread_t0 = sim.time();
+    sim.set_wall_velocity(layout.blade, Vec3(speed, 0.0, 0.0), spread_t0 + duration);
+    const auto spread_steps = static_cast<std::int64_t>(std::ceil(duration / dt * (1.0 - 1e-12)));
+    const std::int64_t sample_every =
+        std::max<std::int64_t>(1, std::llround(cfg.analysis.heap_sample_distance / (speed * dt)));
+    std::vector<HeapState> heap;
+    std::vector<double> heap_time;
+    std::vector<Crushed> crushed;
+    HeapRegion heap_region;
+    heap_region.blade_bottom = layout.blade_bottom;
+    heap_region.window = cfg.analysis.heap_window;
+    heap_region.min_displacement = cfg.analysis.heap_min_displacement;
+    heap_region.extractor = cfg.analysis.extractor;
+    auto sample_heap = [&] {
+      const Arrays a = arrays_of(sim);
+      std::vector<double> moved(a.id.size());
+      for (std::size_t i = 0; i < a.id.size(); ++i) moved[i] = a.position[i].x() - start_x[a.id[i]];
+      heap_region.blade_front = blade_front();
+      heap.push_back(analyze_heap(a.position, a.radius, a.mass, moved, heap_region));
+      heap_time.push_back(sim.time() - spread_t0);
+    };
     StageClock clock(sim, o);
     sample_heap();
     snaps.offer(sim, "spread", blade_front());
@@ -482,8 +483,10 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     const BedProfile bed = analyze_bed(fin.position, fin.radius, fin.mass, bed_region);
     const PowderSample pocket_after = analyze_reservoir(fin.position, fin.radius, fin.mass, reservoir);
     const PowderSample remaining = analyze_powder(fin.radius, fin.mass);
-    const double steady_from = layout.accumulation_begin + cfg.analysis.steady_from_fraction * g.accumulation_length;
-    const double steady_to = layout.accumulation_begin + cfg.analysis.steady_to_fraction * g.accumulation_length;
+    const double steady_from =
+        layout.accumulation_begin + cfg.analysis.steady_from_fraction * g.accumulation_length;
+    const double steady_to =
+        layout.accumulation_begin + cfg.analysis.steady_to_fraction * g.accumulation_length;
     const MeanStd steady = steady_angle(heap, steady_from, steady_to);
     // The heap when the blade leaves the reservoir (the last sample with the front inside it).
     double heap_mass_accumulated = 0.0;
@@ -491,21 +494,32 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       if (h.blade_front <= layout.accumulation_end) heap_mass_accumulated = h.mass;
 
     json slices = json::array();
-    json rd = json::array(), lt = json::array(), md = json::array(), np = json::array(), centres = json::array();
+    json rd = json::array(), lt = json::array(), md = json::array(), np = json::array(),
+         centres = json::array();
     for (const BedSlice& s : bed.slices) {
-      slices.push_back({{"x_begin_m", s.x_begin}, {"x_end_m", s.x_end}, {"particles", s.particles},
-                        {"mass_kg", s.mass}, {"relative_density", s.relative_density},
-                        {"layer_thickness_m", s.layer_thickness}, {"coverage", s.coverage},
-                        {"surface_particles", s.surface_particles}, {"mean_diameter_m", s.mean_diameter}});
+      slices.push_back({{"x_begin_m", s.x_begin},
+                        {"x_end_m", s.x_end},
+                        {"particles", s.particles},
+                        {"mass_kg", s.mass},
+                        {"relative_density", s.relative_density},
+                        {"layer_thickness_m", s.layer_thickness},
+                        {"coverage", s.coverage},
+                        {"surface_particles", s.surface_particles},
+                        {"mean_diameter_m", s.mean_diameter}});
       rd.push_back(s.relative_density);
       lt.push_back(s.layer_thickness);
       md.push_back(s.mean_diameter);
       np.push_back(s.particles);
       centres.push_back(0.5 * (s.x_begin + s.x_end));
     }
-    json series = {{"time_s", heap_time}, {"blade_front_x_m", json::array()}, {"angle_deg", json::array()},
-                   {"mass_kg", json::array()}, {"particles", json::array()}, {"residual_rms_m", json::array()},
-                   {"fit_points_x_m", json::array()}, {"fit_points_z_m", json::array()}};
+    json series = {{"time_s", heap_time},
+                   {"blade_front_x_m", json::array()},
+                   {"angle_deg", json::array()},
+                   {"mass_kg", json::array()},
+                   {"particles", json::array()},
+                   {"residual_rms_m", json::array()},
+                   {"fit_points_x_m", json::array()},
+                   {"fit_points_z_m", json::array()}};
     for (const HeapState& h : heap) {
       series["blade_front_x_m"].push_back(h.blade_front);
       series["angle_deg"].push_back(h.angle_valid ? json(h.angle_deg) : json(nullptr));
@@ -516,7 +530,8 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       series["fit_points_z_m"].push_back(h.point_z);
     }
     const double analysis_wall = seconds_since(analysis_start);
-    const double total_particle_steps = fill_stats.particle_steps + spread_stats.particle_steps + relax_stats.particle_steps;
+    const double total_particle_steps =
+        fill_stats.particle_steps + spread_stats.particle_steps + relax_stats.particle_steps;
 
     json result;
     result["case"] = c.name;
@@ -558,9 +573,12 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
                            {"elsewhere_mass_kg", remaining.mass - bed.mass - pocket_after.mass}};
     json crushed_json = json::array();
     for (const Crushed& k : crushed) {
-      crushed_json.push_back({{"id", k.id}, {"diameter_m", k.diameter}, {"time_s", k.time},
+      crushed_json.push_back({{"id", k.id},
+                              {"diameter_m", k.diameter},
+                              {"time_s", k.time},
                               {"position_m", {k.position.x(), k.position.y(), k.position.z()}},
-                              {"blade_front_x_m", k.blade_front}, {"wall", k.wall}});
+                              {"blade_front_x_m", k.blade_front},
+                              {"wall", k.wall}});
     }
     result["crushed"] = {{"count", crushed.size()}, {"mass_kg", crushed_mass}, {"particles", crushed_json}};
     json fill_json = fill_stats.to_json();
@@ -570,7 +588,9 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     json spread_json = spread_stats.to_json();
     spread_json["blade_travel_m"] = travel;
     spread_json["duration_s"] = duration;
-    result["stages"] = {{"fill", fill_json}, {"spread", spread_json}, {"relax", relax_json},
+    result["stages"] = {{"fill", fill_json},
+                        {"spread", spread_json},
+                        {"relax", relax_json},
                         {"analysis_wall_time_s", analysis_wall}};
     result["bed"] = {{"sub_regions", slices},
                      {"x_centre_m", centres},
@@ -581,13 +601,14 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
                      {"total_particles", bed.particles},
                      {"total_mass_kg", bed.mass},
                      {"surface_cell_m", bed.surface_cell}};
-    result["reservoir"] = {{"feedstock", sample_json(feedstock)},
-                           {"pocket_before", sample_json(pocket_before)},
-                           {"pocket_after", sample_json(pocket_after)},
-                           {"mass_fraction", feedstock.mass > 0.0 ? pocket_after.mass / feedstock.mass : 0.0},
-                           {"pocket_mass_fraction", pocket_before.mass > 0.0 ? pocket_after.mass / pocket_before.mass : 0.0},
-                           {"mean_diameter_before_m", feedstock.mean_diameter},
-                           {"mean_diameter_after_m", pocket_after.mean_diameter}};
+    result["reservoir"] = {
+        {"feedstock", sample_json(feedstock)},
+        {"pocket_before", sample_json(pocket_before)},
+        {"pocket_after", sample_json(pocket_after)},
+        {"mass_fraction", feedstock.mass > 0.0 ? pocket_after.mass / feedstock.mass : 0.0},
+        {"pocket_mass_fraction", pocket_before.mass > 0.0 ? pocket_after.mass / pocket_before.mass : 0.0},
+        {"mean_diameter_before_m", feedstock.mean_diameter},
+        {"mean_diameter_after_m", pocket_after.mean_diameter}};
     result["heap"] = {{"series", series},
                       {"steady_window_x_m", {steady_from, steady_to}},
                       {"steady_angle_deg", steady.count > 0 ? json(steady.mean) : json(nullptr)},
@@ -610,7 +631,6 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     result["particle_steps_per_s"] = wall > 0.0 ? total_particle_steps / wall : 0.0;
     io::write_json_file((fs::path(case_dir) / "result.json").string(), result);
     return result;
-  }
   };
 
   try {
@@ -622,8 +642,8 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     for (std::size_t i = 0; i < P.size(); ++i) {
       if (P.id[i] != e.particle_a) continue;
       const Vec3 x = P.position[i];
-      where = format(" (particle %lld: d = %.3g um at x = %.4g, z = %.4g um", static_cast<long long>(e.particle_a),
-                     2e6 * P.radius[i], 1e6 * x.x(), 1e6 * x.z());
+      where = format(" (particle %lld: d = %.3g um at x = %.4g, z = %.4g um",
+                     static_cast<long long>(e.particle_a), 2e6 * P.radius[i], 1e6 * x.x(), 1e6 * x.z());
       if (e.particle_b < 0) {
         const std::string wall = deepest_wall(sim, x, P.radius[i]);
         if (!wall.empty()) where += ", wall '" + wall + "'";
@@ -697,12 +717,14 @@ json aggregate_spread(const SpreadConfig& cfg, const std::vector<json>& results)
         mass_fraction.push_back((*r)["reservoir"]["mass_fraction"].get<double>());
         d_before.push_back((*r)["reservoir"]["mean_diameter_before_m"].get<double>());
         d_after.push_back((*r)["reservoir"]["mean_diameter_after_m"].get<double>());
-        if (!(*r)["heap"]["steady_angle_deg"].is_null()) angle.push_back((*r)["heap"]["steady_angle_deg"].get<double>());
+        if (!(*r)["heap"]["steady_angle_deg"].is_null())
+          angle.push_back((*r)["heap"]["steady_angle_deg"].get<double>());
         heap_mass.push_back((*r)["heap"]["mass_at_deposition_start_kg"].get<double>());
         wall.push_back((*r)["wall_time_s"].get<double>());
       }
       json centres = json::array();
-      const double begin = cfg.geometry.accumulation_start + cfg.geometry.accumulation_length + cfg.geometry.zone_gap;
+      const double begin =
+          cfg.geometry.accumulation_start + cfg.geometry.accumulation_length + cfg.geometry.zone_gap;
       const double dx = cfg.geometry.deposition_length / cfg.analysis.sub_regions;
       for (int k = 0; k < cfg.analysis.sub_regions; ++k) centres.push_back(begin + (k + 0.5) * dx);
       const MeanStd before = mean_std(d_before), after = mean_std(d_after);
@@ -764,8 +786,9 @@ std::vector<SpreadCase> schedule_order(const SpreadConfig& cfg) {
 
 std::vector<int> assign_ranks(const SpreadConfig& cfg, const std::vector<SpreadCase>& ordered, int ranks) {
   // Cost ~ fill + travel time of the blade; the fill is taken as a fixed 0.02 s.
-  const double travel = cfg.geometry.deposition_length + cfg.geometry.zone_gap + cfg.geometry.accumulation_length +
-                        cfg.geometry.blade_start_clearance + cfg.geometry.blade_overrun;
+  const double travel = cfg.geometry.deposition_length + cfg.geometry.zone_gap +
+                        cfg.geometry.accumulation_length + cfg.geometry.blade_start_clearance +
+                        cfg.geometry.blade_overrun;
   std::vector<double> load(std::max(1, ranks), 0.0);
   std::vector<int> out;
   for (const SpreadCase& c : ordered) {
@@ -780,8 +803,8 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
   SweepOutcome out;
 #ifdef POWDERBED_WITH_MPI
   // Under mpirun (or another launcher) the ranks share the cases; a plain start runs alone.
-  static const bool launched = std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") ||
-                               std::getenv("PMIX_RANK");
+  static const bool launched =
+      std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
   if (launched) {
     int ready = 0;
     MPI_Initialized(&ready);
@@ -822,7 +845,8 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
   }
 
   const int threads = so.threads > 0 ? so.threads : omp_get_max_threads();
-  const int jobs = std::max(1, std::min<int>(so.jobs > 0 ? so.jobs : threads, static_cast<int>(pending.size())));
+  const int jobs =
+      std::max(1, std::min<int>(so.jobs > 0 ? so.jobs : threads, static_cast<int>(pending.size())));
   const int per_case = std::max(1, threads / jobs);
   std::atomic<std::size_t> next{0};
   std::mutex failures_mutex;
@@ -834,7 +858,8 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
     for (std::size_t k = next++; k < pending.size(); k = next++) {
       const SpreadCase& c = pending[k];
       const std::size_t index = ++started;
-      log_line(o, format("start %s (%zu of %zu here) on %d thread(s)", c.name.c_str(), index, pending.size(), per_case));
+      log_line(o, format("start %s (%zu of %zu here) on %d thread(s)", c.name.c_str(), index, pending.size(),
+                         per_case));
       try {
         const json r = run_spread_case(cfg, c, case_directory(so.out_dir, c), o);
         const json& angle = r["heap"]["steady_angle_deg"];
@@ -853,7 +878,8 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
     }
   };
   if (!pending.empty()) {
-    log_line(base, format("%zu case(s) to run, %d at a time with %d thread(s) each", pending.size(), jobs, per_case));
+    log_line(base, format("%zu case(s) to run, %d at a time with %d thread(s) each", pending.size(), jobs,
+                          per_case));
     if (jobs == 1) {
       worker();
     } else {
@@ -864,6 +890,7 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
   }
   out.ran = pending.size() - out.failures.size();
   std::sort(out.failures.begin(), out.failures.end());
+  out.failed = out.failures.size();
 
 #ifdef POWDERBED_WITH_MPI
   if (out.ranks > 1) MPI_Barrier(MPI_COMM_WORLD);
@@ -877,8 +904,11 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
   if (out.ranks > 1) {
     long local_failed = static_cast<long>(out.failures.size()), total_failed = 0;
     MPI_Allreduce(&local_failed, &total_failed, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
-    if (total_failed > local_failed)
-      out.failures.push_back(std::to_string(total_failed - local_failed) + " case(s) failed on other ranks");
+    out.failed = static_cast<std::size_t>(total_failed);
+    long counts[2] = {static_cast<long>(out.ran), static_cast<long>(out.skipped)}, totals[2] = {0, 0};
+    MPI_Allreduce(counts, totals, 2, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+    out.ran = static_cast<std::size_t>(totals[0]);
+    out.skipped = static_cast<std::size_t>(totals[1]);
   }
 #endif
   return out;

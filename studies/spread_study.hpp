@@ -37,8 +37,8 @@ bool case_finished(const SpreadConfig& config, const SpreadCase& c, const std::s
 
 // Runs one case and writes case_dir/result.h5 (the final state, /snapshots/NNNNNN at the set
 // cadence) and then case_dir/result.json; returns the JSON. Throws BlowUpError on a blow-up.
-nlohmann::json run_spread_case(const SpreadConfig& config, const SpreadCase& c,
-                               const std::string& case_dir, const CaseRunOptions& options = {});
+nlohmann::json run_spread_case(const SpreadConfig& config, const SpreadCase& c, const std::string& case_dir,
+                               const CaseRunOptions& options = {});
 
 // The summary's `cases` from per-case results (result.json contents): one entry per
 // (speed, gap) in the config's order with the mean and sample standard deviation over the
@@ -56,8 +56,9 @@ struct SweepOptions {
 };
 
 struct SweepOutcome {
-  std::size_t cases = 0, ran = 0, skipped = 0;
-  std::vector<std::string> failures;  // "CASE: message"
+  std::size_t cases = 0, ran = 0, skipped = 0;  // over all ranks
+  std::vector<std::string> failures;            // "CASE: message" of this rank's cases
+  std::size_t failed = 0;                       // cases failed on any rank
   int rank = 0, ranks = 1;
   nlohmann::json summary;  // on rank 0
 };

@@ -31,11 +31,14 @@ struct SpreadingGeometry {
   // sits in a narrow frictional wedge that locks (mu_s 0.7) and is crushed. Behind a nearly
   // square blade face it is pushed horizontally and slides up over the rounded table corner.
   double blade_fillet_radius = 2e-6;
-  // Height of the blade's lower edge above the table surface. 0 (our reading): the blade glides
-  // on the tables and the layer gap is the depth of the deposition pocket. A clearance c > 0
-  // lets particles smaller than c pass under the blade; the build plate stays layer_gap below
-  // the blade's lower edge, i.e. layer_gap - c below the tables.
-  double blade_clearance = 0.0;
+  // Height of the blade's lower edge above the table surface; the build plate stays layer_gap
+  // below the blade's lower edge, i.e. layer_gap - blade_clearance below the tables. With no
+  // clearance (the blade gliding on the tables) the powder straddling the table level at the
+  // reservoir's far rim is wedged between the blade and the rim and jams (blow-ups within a few
+  // hundred um of travel); a clearance of the largest diameter (42 um) lets every particle under
+  // the blade pass over the rims, and no particle touching the blade's face can be wedged
+  // against a rim (its centre is above it). docs/spreading-geometry.md.
+  double blade_clearance = 42e-6;
   // How far the blade's leading face travels past the end of the deposition pocket before it
   // stops. The default puts the blade's trailing face past the pocket (the whole pocket is
   // swept) and its leading face 25 um short of the domain end: 300 + 1250 + 150 + 1250 + 300 =

@@ -33,8 +33,8 @@ distribution:
   number_fractions: [0.2, 0.2, 0.5, 0.1]
 
 # Table 1 and our choices where it is silent (marked *). x: spreading direction, y: periodic,
-# z: up; z = 0 is the reservoir floor, the table surface (the blade's lower edge) is at
-# reservoir_depth, the build plate one layer gap below it.
+# z: up; z = 0 is the reservoir floor, the table surface is at reservoir_depth, the blade's
+# lower edge blade_clearance above it, the build plate one layer gap below the blade's edge.
 geometry:
   length_x: 3250.0e-6               # L_x
   width_y: 175.0e-6                 # L_y (periodic)
@@ -49,6 +49,8 @@ geometry:
   blade_overrun: 275.0e-6           # * travel of the leading face past the deposition pocket
   fillet_radius: 10.0e-6            # * rounded edges of the tables ("all the edges have been rounded")
   blade_fillet_radius: 2.0e-6       # * the blade's edges: nearly square (see the geometry doc)
+  blade_clearance: 42.0e-6          # * blade's lower edge above the tables (one largest diameter);
+                                    #   the build plate is layer_gap below the blade's lower edge
 
 timestep: 4.0e-8                    # s, the paper's (16.6 % of the 13 um Rayleigh time: a warning)
 

@@ -1,0 +1,371 @@
+// The spreading study: config (presets, one-line errors, --set, --calibration), aggregation on
+// synthetic results, scheduling, and a micro case end to end (files, rerun skip, the same result
+// on 1 and 2 threads, the CLI).
+#include <gtest/gtest.h>
+#include <omp.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "io/hdf5_writer.hpp"
+#include "io/input_error.hpp"
+#include "io/json_writer.hpp"
+#include "io/yaml_reader.hpp"
+#include "studies/spread_config.hpp"
+#include "studies/spread_study.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace pb::studies;
+
+namespace {
+
+// ~60 particles in a 150 um reservoir, a 150 um bed, the blade at 1 m/s: a few seconds.
+const char* const micro = R"(description: micro spreading case for the tests
+materials:
+  powder: {density: 9187, youngs_modulus: 0.2e9, poisson_ratio: 0.3, restitution: 0.7,
+           sliding_friction: 0.7, rolling_friction: 0.15, cohesion_energy_density: 9.0e4,
+           cohesion_model: sjkr}
+distribution: {diameters: [21.0e-6, 28.0e-6], number_fractions: [0.5, 0.5]}
+geometry:
+  length_x: 600.0e-6
+  width_y: 70.0e-6
+  height_z: 600.0e-6
+  accumulation_length: 150.0e-6
+  zone_gap: 60.0e-6
+  deposition_length: 150.0e-6
+  blade_width: 50.0e-6
+  reservoir_depth: 100.0e-6
+  accumulation_start: 80.0e-6
+  blade_start_clearance: 10.0e-6
+  blade_overrun: 60.0e-6
+  fillet_radius: 5.0e-6
+  blade_fillet_radius: 1.0e-6
+  blade_clearance: 28.0e-6
+timestep: 4.0e-8
+fill: {particles: 60, cloud_packing: 0.25, rest_energy_per_particle: 1.0e-14, rest_window_s: 2.0e-4,
+       max_time_s: 2.0e-3}
+relax: {rest_energy_per_particle: 1.0e-14, rest_window_s: 2.0e-4, max_time_s: 5.0e-4}
+analysis: {sub_regions: 15, heap_window_m: 200.0e-6, heap_sample_distance_m: 20.0e-6}
+output: {snapshot_interval_s: 1.0e-3}
+sweep: {blade_speeds_m_s: [1.0], layer_gaps_m: [80.0e-6], seeds: 1}
+)";
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("powderbed-test-spread-" + name + "-" + std::to_string(getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+void write_text(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+SpreadConfig parse(const std::string& text, const std::vector<std::string>& sets = {}) {
+  pb::io::YamlDocument doc = pb::io::parse_yaml_text(text, "micro.yaml");
+  pb::io::apply_overrides(doc, sets);
+  return parse_spread_config(doc);
+}
+
+// The message of the InputError thrown by parsing `text` (with an edit applied).
+std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
+  try {
+    parse(text, sets);
+  } catch (const pb::io::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+// ---------------------------------------------------------------- config
+
+TEST(SpreadConfig, PaperPresetIsTheTable1StudyAt20And100mmPerSecond) {
+  const SpreadConfig c = load_spread_config(std::string(POWDERBED_SOURCE_DIR) + "/data/paper/spreading.yaml");
+  EXPECT_EQ(c.particles, 4500u);
+  EXPECT_DOUBLE_EQ(c.geometry.length_x, 3250e-6);
+  EXPECT_DOUBLE_EQ(c.geometry.width_y, 175e-6);
+  EXPECT_DOUBLE_EQ(c.geometry.height_z, 1125e-6);
+  EXPECT_DOUBLE_EQ(c.geometry.accumulation_length, 1250e-6);
+  EXPECT_DOUBLE_EQ(c.geometry.zone_gap, 150e-6);
+  EXPECT_DOUBLE_EQ(c.geometry.deposition_length, 1250e-6);
+  EXPECT_DOUBLE_EQ(c.geometry.blade_width, 250e-6);
+  EXPECT_EQ(c.layer_gaps, std::vector<double>{100e-6});
+  EXPECT_EQ(c.blade_speeds, (std::vector<double>{0.02, 0.1}));
+  EXPECT_EQ(c.seeds, (std::vector<std::uint64_t>{1, 2, 3}));
+  EXPECT_DOUBLE_EQ(c.timestep.timestep, 4e-8);
+  EXPECT_EQ(c.analysis.sub_regions, 15);
+  EXPECT_NEAR(c.mean_diameter(), 25e-6, 1e-12);
+  EXPECT_DOUBLE_EQ(c.powder.sliding_friction, 0.7);
+  EXPECT_DOUBLE_EQ(c.powder.cohesion_energy_density, 9e4);
+  EXPECT_TRUE(c.wall_is_powder);
+  const auto cases = c.cases();
+  ASSERT_EQ(cases.size(), 6u);
+  EXPECT_EQ(cases.front().name, "speed20mm_s-gap100um-seed1");
+  EXPECT_EQ(cases.back().name, "speed100mm_s-gap100um-seed3");
+  // The case identity leaves out the sweep, so adding a speed keeps the finished cases.
+  EXPECT_EQ(c.case_yaml.find("sweep"), std::string::npos);
+  EXPECT_NE(c.resolved_yaml.find("sweep"), std::string::npos);
+}
+
+TEST(SpreadConfig, QuickPresetParsesAndIsSmall) {
+  const SpreadConfig c = load_spread_config(std::string(POWDERBED_SOURCE_DIR) + "/data/quick/spreading.yaml");
+  EXPECT_LT(c.particles, 1500u);
+  EXPECT_DOUBLE_EQ(c.timestep.timestep, 4e-8);
+  EXPECT_GE(c.cases().size(), 4u);
+  EXPECT_EQ(c.analysis.sub_regions, 15);
+}
+
+TEST(SpreadConfig, MistakesAreOneLineErrorsNamingFileLineAndKey) {
+  const std::regex one_line(R"(^micro\.yaml:[0-9]+: [a-z_.\[\]0-9]+: .+)");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {replaced(micro, "  blade_width: 50.0e-6\n", "  blade_width: 50.0e-6\n  layer_gap: 1.0e-4\n"),
+       "geometry.layer_gap"},
+      {replaced(micro, "  zone_gap: 60.0e-6", "  zone_gapp: 60.0e-6"), "geometry.zone_gapp"},
+      {replaced(micro, "number_fractions: [0.5, 0.5]", "number_fractions: [0.5, 0.6]"),
+       "distribution.number_fractions"},
+      {replaced(micro, "seeds: 1}", "seeds: [3, 3]}"), "sweep.seeds"},
+      {replaced(micro, "width_y: 70.0e-6", "width_y: 50.0e-6"), "geometry.width_y"},
+      {replaced(micro, "blade_overrun: 60.0e-6", "blade_overrun: 200.0e-6"), "geometry.length_x"},
+      {replaced(micro, "layer_gaps_m: [80.0e-6]", "layer_gaps_m: [20.0e-6]"), "sweep.layer_gaps_m"},
+      {replaced(micro, "blade_speeds_m_s: [1.0]", "blade_speeds_m_s: [-1.0]"), "sweep.blade_speeds_m_s[0]"},
+      {replaced(micro, "timestep: 4.0e-8", "timestep: 4.0e-6"), "timestep"},
+      {replaced(micro, "particles: 60,", "particles: 60000,"), "fill.particles"},
+  };
+  for (const auto& [text, key] : cases) {
+    const std::string message = error_of(text);
+    EXPECT_TRUE(std::regex_search(message, one_line)) << message;
+    EXPECT_NE(message.find(": " + key + ": "), std::string::npos) << key << " / " << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+}
+
+TEST(SpreadConfig, SetOverridesAndSeedLists) {
+  const SpreadConfig c = parse(
+      micro, {"sweep.seeds=[5, 9]", "sweep.blade_speeds_m_s=[0.02, 0.1]", "geometry.fillet_radius=4e-6"});
+  EXPECT_EQ(c.seeds, (std::vector<std::uint64_t>{5, 9}));
+  EXPECT_EQ(c.cases().size(), 4u);
+  EXPECT_DOUBLE_EQ(c.geometry.fillet_radius, 4e-6);
+  EXPECT_NE(c.resolved_yaml.find("4e-6"), std::string::npos);
+  const SpreadConfig counted = parse(micro, {"sweep.seeds=3", "sweep.first_seed=10"});
+  EXPECT_EQ(counted.seeds, (std::vector<std::uint64_t>{10, 11, 12}));
+  const std::string message = error_of(micro, {"geometry.nonsense=1"});
+  EXPECT_NE(message.find("geometry.nonsense"), std::string::npos) << message;
+}
+
+TEST(SpreadConfig, CalibrationParametersSetThePowderAndTheWallsThatShareIt) {
+  const fs::path dir = temp_dir("calibration");
+  write_text(dir / "micro.yaml", micro);
+  write_text(dir / "summary.json",
+             R"({"parameters": {"sliding_friction": 0.55, "cohesion_energy_density": 50000}})");
+  const SpreadConfig c = load_spread_config((dir / "micro.yaml").string(), {}, dir.string());
+  EXPECT_DOUBLE_EQ(c.powder.sliding_friction, 0.55);
+  EXPECT_DOUBLE_EQ(c.powder.cohesion_energy_density, 5e4);
+  EXPECT_DOUBLE_EQ(c.wall.sliding_friction, 0.55);
+  EXPECT_EQ(c.calibration_keys.size(), 2u);
+  EXPECT_EQ(c.calibration_source, (dir / "summary.json").string());
+  EXPECT_NE(c.resolved_yaml.find("0.55"), std::string::npos);  // a rerun of the config reproduces it
+
+  write_text(dir / "summary.json", R"({"parameters": {"stickiness": 1}})");
+  try {
+    load_spread_config((dir / "micro.yaml").string(), {}, dir.string());
+    ADD_FAILURE() << "an unknown parameter was accepted";
+  } catch (const pb::io::InputError& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("summary.json: parameters.stickiness: expected a material parameter"),
+        std::string::npos)
+        << e.what();
+  }
+  write_text(dir / "summary.json", R"({"angle_deg": 30})");
+  EXPECT_THROW(load_spread_config((dir / "micro.yaml").string(), {}, dir.string()), pb::io::InputError);
+  EXPECT_THROW(load_spread_config((dir / "micro.yaml").string(), {}, (dir / "none").string()),
+               pb::io::InputError);
+  fs::remove_all(dir);
+}
+
+// ---------------------------------------------------------------- aggregation
+
+json synthetic_result(double speed, double gap, std::uint64_t seed, double scale) {
+  json r;
+  r["blade_speed_m_s"] = speed;
+  r["layer_gap_m"] = gap;
+  r["seed"] = seed;
+  r["wall_time_s"] = 10.0 * scale;
+  json rd = json::array(), lt = json::array(), md = json::array(), np = json::array();
+  for (int k = 0; k < 15; ++k) {
+    rd.push_back(0.5 * scale);
+    lt.push_back(1e-4 * scale);
+    md.push_back(k == 0 && seed == 2 ? 0.0 : 25e-6 * scale);
+    np.push_back(k == 0 && seed == 2 ? 0 : 10);
+  }
+  r["bed"] = {
+      {"relative_density", rd}, {"layer_thickness_m", lt}, {"mean_diameter_m", md}, {"particles", np}};
+  r["reservoir"] = {{"mass_fraction", 0.6 * scale},
+                    {"mean_diameter_before_m", 25e-6},
+                    {"mean_diameter_after_m", 23e-6 * scale}};
+  r["heap"] = {{"steady_angle_deg", 30.0 * scale}, {"mass_at_deposition_start_kg", 1e-8}};
+  return r;
+}
+
+TEST(SpreadAggregation, MeanAndSampleStdOverTheSeedsFound) {
+  SpreadConfig c = parse(micro, {"sweep.seeds=3", "sweep.blade_speeds_m_s=[0.02, 0.1]"});
+  const std::vector<json> results = {synthetic_result(0.02, 80e-6, 1, 1.0),
+                                     synthetic_result(0.02, 80e-6, 2, 1.2),
+                                     synthetic_result(0.1, 80e-6, 3, 1.0)};
+  const json cases = aggregate_spread(c, results);
+  ASSERT_EQ(cases.size(), 2u);
+  const json& slow = cases[0];
+  EXPECT_EQ(slow["blade_speed_m_s"], 0.02);
+  EXPECT_EQ(slow["seeds"], json({1, 2}));
+  EXPECT_EQ(slow["missing_seeds"], json({3}));
+  ASSERT_EQ(slow["relative_density"]["mean"].size(), 15u);
+  EXPECT_NEAR(slow["relative_density"]["mean"][3].get<double>(), 0.55, 1e-12);
+  EXPECT_NEAR(slow["relative_density"]["std"][3].get<double>(), 0.1 / std::sqrt(2.0), 1e-12);
+  // Seed 2 has no particle in sub-region 0: its mean diameter is left out there.
+  EXPECT_NEAR(slow["mean_diameter_m"]["mean"][0].get<double>(), 25e-6, 1e-15);
+  EXPECT_EQ(slow["mean_diameter_m"]["n"][0], 1);
+  EXPECT_NEAR(slow["mean_diameter_m"]["mean"][1].get<double>(), 27.5e-6, 1e-15);
+  EXPECT_NEAR(slow["reservoir_mass_fraction"]["mean"].get<double>(), 0.66, 1e-12);
+  EXPECT_NEAR(slow["reservoir_mean_diameter_m"]["before"].get<double>(), 25e-6, 1e-15);
+  EXPECT_NEAR(slow["reservoir_mean_diameter_m"]["after"].get<double>(), 25.3e-6, 1e-15);
+  EXPECT_NEAR(slow["dynamic_repose_deg"]["mean"].get<double>(), 33.0, 1e-12);
+  EXPECT_NEAR(slow["wall_time_s"].get<double>(), 22.0, 1e-12);
+  EXPECT_EQ(slow["layer_thickness_m"]["mean"].size(), 15u);
+  EXPECT_EQ(slow["sub_region_x_centre_m"].size(), 15u);
+  EXPECT_EQ(cases[1]["seeds"], json({3}));
+  EXPECT_EQ(cases[1]["dynamic_repose_deg"]["std"], 0.0);
+}
+
+TEST(SpreadScheduling, SlowCasesFirstAndRanksBalanced) {
+  const SpreadConfig c = parse(micro, {"sweep.seeds=2", "sweep.blade_speeds_m_s=[0.1, 0.02]"});
+  const auto order = schedule_order(c);
+  ASSERT_EQ(order.size(), 4u);
+  EXPECT_EQ(order[0].blade_speed, 0.02);
+  EXPECT_EQ(order[3].blade_speed, 0.1);
+  const auto ranks = assign_ranks(c, order, 2);
+  EXPECT_EQ(ranks, (std::vector<int>{0, 1, 0, 1}));
+  EXPECT_EQ(assign_ranks(c, order, 1), (std::vector<int>{0, 0, 0, 0}));
+}
+
+// ---------------------------------------------------------------- a micro case end to end
+
+TEST(SpreadStudy, MicroCaseWritesItsFilesSkipsWhenFinishedAndIsThreadIndependent) {
+  const fs::path dir = temp_dir("micro");
+  const SpreadConfig c = parse(micro);
+  SweepOptions so;
+  so.out_dir = (dir / "one").string();
+  so.threads = 1;
+  so.quiet = true;
+  const SweepOutcome first = run_spread_sweep(c, so);
+  EXPECT_TRUE(first.failures.empty()) << (first.failures.empty() ? "" : first.failures.front());
+  EXPECT_EQ(first.ran, 1u);
+  const SpreadCase k = c.cases().front();
+  const fs::path case_dir = case_directory(so.out_dir, k);
+  ASSERT_TRUE(fs::exists(case_dir / "result.json"));
+  ASSERT_TRUE(fs::exists(case_dir / "result.h5"));
+  EXPECT_FALSE(fs::exists(case_dir / "result.h5.partial"));
+  ASSERT_TRUE(fs::exists(fs::path(so.out_dir) / "summary.json"));
+
+  const json r = pb::io::read_json_file((case_dir / "result.json").string());
+  EXPECT_EQ(r["seed"], 1);
+  EXPECT_EQ(r["bed"]["relative_density"].size(), 15u);
+  EXPECT_FALSE(r["powderbed_version"].get<std::string>().empty());
+  EXPECT_NE(r["config"].get<std::string>().find("deposition_length"), std::string::npos);
+  EXPECT_GT(r["heap"]["series"]["time_s"].size(), 10u);
+  EXPECT_GT(r["reservoir"]["feedstock"]["particles"].get<std::size_t>(), 40u);
+  EXPECT_GT(r["snapshots"].get<std::size_t>(), 0u);
+  // Every particle of the feedstock is accounted for.
+  const json& p = r["particles"];
+  EXPECT_EQ(p["inserted"].get<std::size_t>(), 60u);
+  EXPECT_EQ(
+      p["after_fill"].get<std::size_t>(),
+      p["final"].get<std::size_t>() + p["crushed"].get<std::size_t>() + p["left_domain"].get<std::size_t>());
+
+  const pb::io::ParticleState final_state = pb::io::read_particle_state((case_dir / "result.h5").string());
+  EXPECT_EQ(final_state.size(), p["final"].get<std::size_t>());
+  EXPECT_EQ(final_state.seeds, std::vector<std::uint64_t>{1});
+
+  const json summary = pb::io::read_json_file((fs::path(so.out_dir) / "summary.json").string());
+  ASSERT_EQ(summary["cases"].size(), 1u);
+  EXPECT_EQ(summary["cases"][0]["seeds"], json({1}));
+  EXPECT_EQ(summary["cases"][0]["relative_density"]["mean"].size(), 15u);
+
+  // Rerun: nothing to do.
+  const SweepOutcome again = run_spread_sweep(c, so);
+  EXPECT_EQ(again.skipped, 1u);
+  EXPECT_EQ(again.ran, 0u);
+  // A changed config makes the case stale.
+  EXPECT_FALSE(case_finished(parse(micro, {"fill.cloud_packing=0.2"}), k, case_dir.string()));
+
+  // The same case on two threads gives the same particles, bit for bit.
+  CaseRunOptions two;
+  two.threads = 2;
+  two.quiet = true;
+  const json r2 = run_spread_case(c, k, (dir / "two").string(), two);
+  omp_set_num_threads(1);
+  const pb::io::ParticleState s2 = pb::io::read_particle_state((dir / "two" / "result.h5").string());
+  ASSERT_EQ(s2.size(), final_state.size());
+  for (std::size_t i = 0; i < s2.size(); ++i) {
+    EXPECT_EQ(s2.id[i], final_state.id[i]);
+    EXPECT_EQ(s2.position[i], final_state.position[i]) << i;
+  }
+  EXPECT_EQ(r2["bed"], r["bed"]);
+  EXPECT_EQ(r2["reservoir"], r["reservoir"]);
+  EXPECT_EQ(r2["heap"]["series"]["angle_deg"], r["heap"]["series"]["angle_deg"]);
+  fs::remove_all(dir);
+}
+
+int run(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(SpreadCli, RunsAStudyFileAndRejectsBadInputWithExitCode2) {
+  const fs::path dir = temp_dir("cli");
+  write_text(dir / "micro.yaml", micro);
+  const std::string binary = POWDERBED_BINARY;
+  const std::string out = (dir / "out").string();
+  EXPECT_EQ(run(binary + " spread " + (dir / "micro.yaml").string() + " --out " + out + " --threads 1 > " +
+                (dir / "stdout").string() + " 2> " + (dir / "stderr").string()),
+            0)
+      << read_text(dir / "stderr");
+  const json summary = pb::io::read_json_file((fs::path(out) / "summary.json").string());
+  EXPECT_EQ(summary["cases"][0]["relative_density"]["mean"].size(), 15u);
+  EXPECT_NE(read_text(dir / "stderr").find("powderbed spread: done speed1000mm_s-gap80um-seed1"),
+            std::string::npos);
+
+  write_text(dir / "bad.yaml", replaced(micro, "zone_gap: 60.0e-6", "zone_gap: -60.0e-6"));
+  EXPECT_EQ(run(binary + " spread " + (dir / "bad.yaml").string() + " --out " + (dir / "bad").string() +
+                " 2> " + (dir / "bad-stderr").string()),
+            2);
+  const std::string message = read_text(dir / "bad-stderr");
+  EXPECT_NE(message.find("powderbed: error: " + (dir / "bad.yaml").string() + ":"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("geometry.zone_gap: expected a number > 0"), std::string::npos) << message;
+  EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 1) << message;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
