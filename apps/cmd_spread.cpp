@@ -26,6 +26,7 @@ struct SpreadOptions {
   int threads = 0;
   int jobs = 0;
   bool quiet = false;
+  bool aggregate_only = false;
   double progress_interval = 10.0;
 };
 
@@ -62,6 +63,17 @@ void run_spread(const SpreadOptions& opts) {
     throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory", "an existing file");
   if (!opts.quiet && !config.timestep.warning.empty())
     std::fprintf(stderr, "powderbed: warning: %s\n", config.timestep.warning.c_str());
+  if (opts.aggregate_only) {
+    // Summarise what is there (e.g. cases run by several processes or machines into one DIR).
+    if (!fs::is_directory(opts.out))
+      throw io::InputError(io::Location{opts.out, "--out", 0}, "an existing study directory", "none");
+    const nlohmann::json summary = studies::write_spread_summary(config, opts.out);
+    studies::SweepOutcome o;
+    o.cases = config.cases().size();
+    for (const auto& c : summary["cases"]) o.skipped += c["seeds"].size();
+    print_report(summary, o, opts.out);
+    return;
+  }
   fs::create_directories(opts.out);
   studies::SweepOptions so;
   so.out_dir = opts.out;
@@ -104,6 +116,8 @@ void add_spread_command(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_flag("--quiet", opts->quiet, "No progress lines on stderr");
+  cmd->add_flag("--aggregate-only", opts->aggregate_only,
+                "Run nothing: write DIR/summary.json from the finished cases in DIR (missing seeds listed)");
   cmd->callback([opts] { run_spread(*opts); });
 }
 

@@ -99,11 +99,19 @@ DirectionAngle one_direction(const std::vector<Vec3>& x, const std::vector<doubl
     out.problem = "slope shorter than the point spacing";
     return out;
   }
-  // The points, each the mean of the raw profile over the window around it.
+  // The points, each the mean of the raw profile over the window around it. By default the
+  // windows are one point spacing wide and tile the slope: every profile sample between the ends
+  // counts once, which cuts the scatter of a rough surface by sqrt(spacing / mean diameter)
+  // against a one-diameter window, and the mean of a linear profile over a window centred on the
+  // point is still exact.
+  const double spacing = (out.rho_toe - out.rho_top) / (m - 1);
+  const long point_half = o.point_window > 0.0
+                              ? std::max(1L, static_cast<long>(std::lround(0.5 * o.point_window / resolution)))
+                              : std::max(1L, static_cast<long>(std::floor(0.5 * spacing / resolution)));
   for (int p = 0; p < m; ++p) {
-    const double rho = out.rho_top + (out.rho_toe - out.rho_top) * p / (m - 1);
+    const double rho = out.rho_top + spacing * p;
     const long k = static_cast<long>(std::lround(rho / resolution));
-    const double z = window_mean(h, k - half, k + half);
+    const double z = window_mean(h, k - point_half, k + point_half);
     if (std::isnan(z)) {
       out.problem = "a surface point has no particle under it";
       return out;
@@ -149,7 +157,7 @@ ReposeAngle extract_repose_angle(const std::vector<Vec3>& positions, const std::
   for (double r : radii) mean_d += 2.0 * r;
   mean_d /= static_cast<double>(radii.size());
   const double resolution = o.resolution > 0.0 ? o.resolution : 0.1 * mean_d;
-  const double window = o.point_window > 0.0 ? o.point_window : mean_d;
+  const double window = mean_d;  // smoothing that finds the top and the toe
   double top = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < positions.size(); ++i) top = std::max(top, positions[i].z() + radii[i]);
   out.apex_height = top - o.base_height;

@@ -12,11 +12,13 @@
 // of the envelope of a rough surface is the same all along the slope and does not tilt the line.
 //
 // The slope: H_top is the highest and H_toe the lowest value of the profile smoothed over
-// `point_window` (H_toe searched outward from the top). The slope runs from the last rho where the
+// one mean diameter (H_toe searched outward from the top). The slope runs from the last rho where the
 // smoothed profile is above H_toe + band_high (H_top - H_toe) to the first rho beyond it where it
 // falls below H_toe + band_low (H_top - H_toe) (or the profile's end). The five points are equally
 // spaced over that interval; each point's height is the mean of the profile over `point_window`
-// around it (a mean of a linear profile is exact at the centre; a rough surface averages out).
+// around it, by default one point spacing so that the windows tile the slope (a mean of a linear
+// profile is exact at the centre; a rough surface averages out). The top and the toe are found on
+// the profile smoothed over one mean diameter.
 #include <string>
 #include <vector>
 
@@ -35,7 +37,7 @@ struct ReposeExtractorOptions {
   double band_low = 0.15;   // fraction of the top-to-toe height: the slope's lower end
   double band_high = 0.85;  // and its upper end
   double resolution = 0.0;    // m; <= 0: a tenth of the mean diameter
-  double point_window = 0.0;  // m; <= 0: one mean diameter
+  double point_window = 0.0;  // m averaged around each point; <= 0: the point spacing
   double min_height_diameters = 2.0;  // top-to-toe height below this many mean diameters: no slope
 };
 

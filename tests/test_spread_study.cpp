@@ -354,6 +354,16 @@ TEST(SpreadCli, RunsAStudyFileAndRejectsBadInputWithExitCode2) {
   EXPECT_EQ(summary["cases"][0]["relative_density"]["mean"].size(), 15u);
   EXPECT_NE(read_text(dir / "stderr").find("powderbed spread: done speed1000mm_s-gap80um-seed1"),
             std::string::npos);
+  // --aggregate-only runs nothing: with a second seed asked for, the summary lists it as missing
+  // and keeps the finished seed's numbers.
+  EXPECT_EQ(run(binary + " spread " + (dir / "micro.yaml").string() + " --out " + out +
+                " --set 'sweep.seeds=[1, 2]' --aggregate-only > " + (dir / "stdout2").string() + " 2>&1"),
+            0)
+      << read_text(dir / "stdout2");
+  const json partial = pb::io::read_json_file((fs::path(out) / "summary.json").string());
+  EXPECT_EQ(partial["cases"][0]["missing_seeds"], json::array({2}));
+  EXPECT_EQ(partial["cases"][0]["relative_density"], summary["cases"][0]["relative_density"]);
+  EXPECT_FALSE(fs::exists(fs::path(out) / "cases" / "speed1000mm_s-gap80um-seed2"));
 
   write_text(dir / "bad.yaml", replaced(micro, "zone_gap: 60.0e-6", "zone_gap: -60.0e-6"));
   EXPECT_EQ(run(binary + " spread " + (dir / "bad.yaml").string() + " --out " + (dir / "bad").string() +

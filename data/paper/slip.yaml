@@ -1,0 +1,60 @@
+# PowderBed paper preset: slipping angle (paper section 3) of a thin layer of the paper's powder,
+# 4 mean diameters thick, on a periodic 24 x 24 mean-diameter plate of the powder's material
+# (about 1800 particles), by bisection over static inclinations to 0.5 deg.
+#
+#   powderbed slip data/paper/slip.yaml --out results/slip-paper [--set seed=2]
+#
+# Plate size and layer thickness: PROVISIONAL, pending the convergence study of issue 4
+# (docs/virtual-experiments.md). Without cohesion a thin layer rolls off at atan(mu_r) = 8.5 deg
+# (tests/test_virtual_experiments.cpp), so the paper's 41.6 deg rests on the cohesion.
+description: >-
+  A layer of the paper's powder, 4 mean diameters thick on a periodic 24 x 24 mean-diameter
+  plate, settled flat; gravity is then tilted about y to trial angles (bisection, 0.5 deg).
+
+materials:
+  powder:
+    density: 9187
+    youngs_modulus: 0.2e9
+    poisson_ratio: 0.3
+    restitution: 0.7
+    sliding_friction: 0.7
+    rolling_friction: 0.15
+    cohesion_energy_density: 9.0e4
+    cohesion_model: sjkr
+
+powder:
+  material: powder
+  diameters: [13.0e-6, 21.0e-6, 28.0e-6, 42.0e-6]
+  number_fractions: [0.2, 0.2, 0.5, 0.1]
+
+timestep: 4.0e-8
+seed: 1
+
+# The plate: of the powder's material (the paper's walls had the powder's properties).
+plate:
+  material: powder
+
+layer:
+  thickness_diameters: 4      # nominal, at a settled solid fraction of bulk_packing
+  length_diameters: 24        # along x (down-slope), periodic
+  width_diameters: 24         # along y (the tilt axis), periodic
+  periodic: [true, true]
+  packing: 0.30               # of the inserted cloud
+  bulk_packing: 0.55
+  gap_diameters: 0.5
+
+settle:
+  rest_energy_per_particle: 1.0e-16
+  rest_window: 1.0e-3
+  max_time: 0.05
+
+onset:
+  method: bisection
+  slip_distance_diameters: 0.5
+  check_interval: 2.0e-5
+  bisection:
+    low_deg: 0
+    high_deg: 90
+    tolerance_deg: 0.5
+    trial_rate_deg_per_s: 0      # 0: each trial's tilt is applied at once
+    hold_time: 5.0e-3

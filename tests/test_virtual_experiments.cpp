@@ -1,0 +1,301 @@
+// The virtual calibration experiments (calibration/): configs, the repose pile and the slipping
+// layer on small systems, and the `powderbed repose` / `powderbed slip` commands.
+// Real-pile tests use tiny systems (a few hundred particles) so that the file runs in about a minute.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <omp.h>
+#include <sstream>
+#include <string>
+
+#include "calibration/config.hpp"
+#include "calibration/repose.hpp"
+#include "calibration/slip.hpp"
+#include "io/input_error.hpp"
+#include "io/json_writer.hpp"
+#include "io/yaml_reader.hpp"
+
+namespace fs = std::filesystem;
+using namespace pb::calibration;
+
+namespace {
+
+constexpr double degree = std::numbers::pi / 180.0;
+const std::string source_dir = POWDERBED_SOURCE_DIR;
+
+// ---- Configs ----
+
+std::string quick_text(const std::string& name) {
+  std::ifstream in(source_dir + "/data/quick/" + name);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The InputError of parsing `text` after `overrides`, as one line.
+template <class Parse>
+std::string error_of(const std::string& text, const std::vector<std::string>& overrides, Parse parse) {
+  try {
+    pb::io::YamlDocument doc = pb::io::parse_yaml_text(text, "exp.yaml");
+    pb::io::apply_overrides(doc, overrides);
+    parse(doc);
+  } catch (const pb::io::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    return what;
+  }
+  ADD_FAILURE() << "no error";
+  return "";
+}
+
+std::string repose_error(const std::vector<std::string>& overrides, const std::string& text = quick_text("repose.yaml")) {
+  return error_of(text, overrides, [](const pb::io::YamlDocument& d) { parse_repose_config(d); });
+}
+std::string slip_error(const std::vector<std::string>& overrides, const std::string& text = quick_text("slip.yaml")) {
+  return error_of(text, overrides, [](const pb::io::YamlDocument& d) { parse_slip_config(d); });
+}
+
+TEST(ExperimentConfig, PresetsParse) {
+  for (const char* dir : {"quick", "paper"}) {
+    const std::string base = source_dir + "/data/" + dir + "/";
+    const ReposeConfig r = load_repose_config(base + "repose.yaml");
+    EXPECT_GT(r.setup.base_diameter, 0.0);
+    EXPECT_NEAR(r.powder.mean_diameter(), 25e-6, 1e-9);
+    EXPECT_EQ(r.powder.powder.sliding_friction, 0.7);
+    EXPECT_EQ(r.powder.powder.cohesion_energy_density, 9e4);
+    const SlipConfig s = load_slip_config(base + "slip.yaml");
+    EXPECT_GT(s.setup.layer.thickness_diameters, 0.0);
+    EXPECT_EQ(s.powder.wall.sliding_friction, 0.7);  // the plate has the powder's material
+  }
+}
+
+TEST(ExperimentConfig, OverridesReachTheMaterialsAndTheWall) {
+  pb::io::YamlDocument doc = pb::io::parse_yaml_text(quick_text("repose.yaml"), "exp.yaml");
+  pb::io::apply_overrides(doc, {"materials.powder.sliding_friction=0.5", "seed=7", "base.diameter=0.5e-3"});
+  const ReposeConfig c = parse_repose_config(doc);
+  EXPECT_EQ(c.powder.powder.sliding_friction, 0.5);
+  EXPECT_EQ(c.powder.wall.sliding_friction, 0.5);  // base.material: powder
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_EQ(c.setup.base_diameter, 0.5e-3);
+  EXPECT_NE(c.resolved_yaml.find("0.5"), std::string::npos);
+}
+
+TEST(ExperimentConfig, BadValuesGiveOneLineErrors) {
+  std::string e = repose_error({"base.diameter=-1"});
+  EXPECT_NE(e.find("exp.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("base.diameter"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected a number > 0"), std::string::npos) << e;
+  EXPECT_NE(repose_error({"cloud.shape=pyramid"}).find("cloud.shape (from --set): expected one of cone, cylinder"), std::string::npos);
+  EXPECT_NE(repose_error({"cloud.packing=0.6"}).find("cloud.packing"), std::string::npos);
+  EXPECT_NE(repose_error({"base.material=steel"}).find("base.material (from --set): expected the name of a material"), std::string::npos);
+  EXPECT_NE(repose_error({"powder.number_fractions=[0.5, 0.5, 0.5, 0.5]"}).find("powder.number_fractions"), std::string::npos);
+  EXPECT_NE(repose_error({"powder.diameters=[13e-6, 21e-6]"}).find("as many entries as diameters"), std::string::npos);
+  EXPECT_NE(repose_error({"settle.max_time=1e-4"}).find("settle.max_time"), std::string::npos);
+  EXPECT_NE(repose_error({"extractor.band_high=0.1"}).find("extractor.band_high"), std::string::npos);
+  EXPECT_NE(repose_error({"timestep=1e-6"}).find("timestep (from --set): time step"), std::string::npos);
+  EXPECT_NE(repose_error({"materials.powder.restitution=0"}).find("materials.powder.restitution"), std::string::npos);
+  EXPECT_NE(slip_error({"layer.length_diameters=2"}).find("layer.length_diameters (from --set): expected at least"), std::string::npos);
+  EXPECT_NE(slip_error({"onset.method=wobble"}).find("onset.method"), std::string::npos);
+  EXPECT_NE(slip_error({"onset.bisection.high_deg=95"}).find("onset.bisection.high_deg"), std::string::npos);
+  EXPECT_NE(slip_error({"layer.periodic=[true]"}).find("layer.periodic (from --set): expected a list of 2 booleans"), std::string::npos);
+  EXPECT_NE(slip_error({"plate.material=glass"}).find("plate.material"), std::string::npos);
+  // Misspelt keys in the file name the line.
+  std::string text = quick_text("slip.yaml");
+  text.replace(text.find("hold_time"), 9, "hold_tme");
+  e = slip_error({}, text);
+  EXPECT_NE(e.find("onset.bisection.hold_tme: expected one of"), std::string::npos) << e;
+  EXPECT_NE(e.find("exp.yaml:"), std::string::npos) << e;
+  // An override of a key that does not exist anywhere.
+  e = repose_error({"nonsense.key=1"});
+  EXPECT_NE(e.find("nonsense"), std::string::npos) << e;
+}
+
+// ---- Repose: a tiny real pile ----
+
+PowderSpec tiny_powder(double mu_s, double mu_r, double k) {
+  PowderSpec p = paper_powder_spec();
+  p.powder.sliding_friction = mu_s;
+  p.powder.rolling_friction = mu_r;
+  p.powder.cohesion_energy_density = k;
+  p.wall = p.powder;
+  return p;
+}
+
+ReposeSetup tiny_pile() {
+  ReposeSetup s;
+  s.base_diameter = 0.3e-3;  // 12 mean diameters
+  s.cloud.angle_deg = 55.0;
+  s.cloud.packing = 0.40;
+  s.settle.rest_energy_per_particle = 1e-15;
+  s.settle.rest_window = 0.5e-3;
+  s.settle.max_time = 0.03;
+  return s;
+}
+
+// On a 12-diameter base a low-friction pile is only two or three diameters high: too low for a
+// five-point slope (the extractor reports "no slope" rather than inventing one). The trend is
+// asserted on the height angle atan(H / R) (the lab's reading of the same pile), which any pile has;
+// the five-point angle of the steeper pile must agree with it to a few degrees.
+TEST(ReposeExperiment, AngleRisesWithSlidingFriction) {
+  const ReposeResult low = run_repose(tiny_powder(0.2, 0.15, 0.0), tiny_pile(), 1);
+  const ReposeResult high = run_repose(tiny_powder(0.8, 0.15, 0.0), tiny_pile(), 1);
+  std::printf("repose mu_s 0.2: %.2f deg (height %.2f), mu_s 0.8: %.2f deg (height %.2f); %.1f + %.1f s\n",
+              low.angle_deg, low.height_angle_deg, high.angle_deg, high.height_angle_deg, low.wall_time, high.wall_time);
+  EXPECT_EQ(low.particles_inserted, high.particles_inserted);  // the same cloud
+  EXPECT_TRUE(low.settled && high.settled);
+  EXPECT_GT(high.height_angle_deg, low.height_angle_deg + 4.0);
+  EXPECT_GT(high.particles, low.particles);  // more of the cloud stays on the base
+}
+
+TEST(ReposeExperiment, AngleRisesWithRollingFriction) {
+  const ReposeResult low = run_repose(tiny_powder(0.5, 0.02, 0.0), tiny_pile(), 1);
+  const ReposeResult high = run_repose(tiny_powder(0.5, 0.4, 0.0), tiny_pile(), 1);
+  std::printf("repose mu_r 0.02: %.2f deg (height %.2f), mu_r 0.4: %.2f deg (height %.2f); %.1f + %.1f s\n",
+              low.angle_deg, low.height_angle_deg, high.angle_deg, high.height_angle_deg, low.wall_time, high.wall_time);
+  EXPECT_GT(high.height_angle_deg, low.height_angle_deg + 4.0);
+  ASSERT_TRUE(high.angle_valid) << high.extraction.problem;
+  EXPECT_NEAR(high.angle_deg, high.height_angle_deg, 6.0);
+}
+
+TEST(ReposeExperiment, DeterministicForASeedAndAnyThreadCount) {
+  ReposeSetup s = tiny_pile();
+  s.settle.max_time = 2e-3;  // the first part of the fall is enough to compare
+  omp_set_num_threads(1);
+  const ReposeResult a = run_repose(tiny_powder(0.7, 0.15, 9e4), s, 3);
+  omp_set_num_threads(2);
+  const ReposeResult b = run_repose(tiny_powder(0.7, 0.15, 9e4), s, 3);
+  const ReposeResult c = run_repose(tiny_powder(0.3, 0.15, 9e4), s, 3);  // other material, same seed
+  omp_set_num_threads(1);
+  ASSERT_EQ(a.final_state->particles().size(), b.final_state->particles().size());
+  const auto& pa = a.final_state->particles();
+  const auto& pb_ = b.final_state->particles();
+  for (std::size_t i = 0; i < pa.size(); ++i) ASSERT_EQ(pa.position[i], pb_.position[i]);
+  EXPECT_EQ(a.angle_deg, b.angle_deg);
+  EXPECT_EQ(a.particles_inserted, c.particles_inserted);
+  const ReposeResult other_seed = run_repose(tiny_powder(0.7, 0.15, 9e4), s, 4);
+  EXPECT_NE(other_seed.final_state->particles().position[0], pa.position[0]);
+}
+
+// ---- Slip: a thin non-cohesive layer ----
+//
+// Without cohesion a layer on a plate has two ways to go down: its bottom particles slide on the
+// plate, which needs tan(theta) > mu_wall, or they roll, which against the constant directional
+// torque model (M = mu_r R F_n, R* = R_i on a wall) needs tan(theta) > mu_r. The weaker one sets
+// the onset: with mu_r 0.15 a sphere starts rolling at atan(0.15) = 8.53 deg whatever the sliding
+// friction, so the sliding test uses mu_r 0.6 (rolling at 31.0 deg) and the rolling test low wall
+// friction case uses a wall friction of 0.8.
+
+PowderSpec layer_powder(double mu_wall, double mu_r) {
+  PowderSpec p = tiny_powder(0.5, mu_r, 0.0);
+  p.wall.sliding_friction = mu_wall;
+  p.wall.rolling_friction = mu_r;
+  return p;
+}
+
+SlipSetup thin_layer() {
+  SlipSetup s;
+  s.layer.thickness_diameters = 2.0;
+  s.layer.length_diameters = 8.0;
+  s.layer.width_diameters = 8.0;
+  s.settle.rest_energy_per_particle = 1e-16;
+  s.settle.rest_window = 0.5e-3;
+  s.settle.max_time = 0.03;
+  s.slip_distance_diameters = 0.5;
+  s.hold_time = 3e-3;
+  s.tolerance_deg = 1.0;
+  return s;
+}
+
+double limit_deg(double mu) { return std::atan(mu) / degree; }
+
+TEST(SlipExperiment, SlidingOnsetFollowsTheWallFriction) {
+  const double mu_r = 0.6;
+  const SlipResult low = run_slip(layer_powder(0.2, mu_r), thin_layer(), 1);
+  const SlipResult high = run_slip(layer_powder(0.4, mu_r), thin_layer(), 1);
+  std::printf("slip (mu_r %.1f) wall mu 0.2: %.2f deg, wall mu 0.4: %.2f deg; %.1f + %.1f s, %zu particles\n",
+              mu_r, low.angle_deg, high.angle_deg, low.wall_time, high.wall_time, low.particles);
+  ASSERT_TRUE(low.found && high.found);
+  // Sliding on the plate: the onset is at atan(mu_wall) (11.3 and 21.8 deg). Measured: 10.2 and
+  // 20.0 deg (bracket 1 deg). A static argument says the whole layer cannot slide below atan(mu);
+  // the 1-2 deg early onset is local sliding and rolling of the loosest bottom particles, which
+  // the median-displacement criterion counts once it does not die out. 2 deg covers it; a wrong
+  // wall material (the powder's 0.5) or a missing Coulomb cap would be far outside.
+  EXPECT_NEAR(low.angle_deg, limit_deg(0.2), 2.0);
+  EXPECT_NEAR(high.angle_deg, limit_deg(0.4), 2.0);
+  // Well below the limit the layer holds.
+  const SlipTrial t = slip_trial(*high.settled_state, thin_layer(), 25e-6, limit_deg(0.4) - 5.0);
+  EXPECT_FALSE(t.slipped) << "median displacement " << t.median_displacement;
+}
+
+TEST(SlipExperiment, RollingSetsTheOnsetWhenItIsTheWeakerMode) {
+  const SlipResult r = run_slip(layer_powder(0.8, 0.15), thin_layer(), 1);
+  std::printf("slip (wall mu 0.8, mu_r 0.15): %.2f deg; %.1f s\n", r.angle_deg, r.wall_time);
+  ASSERT_TRUE(r.found);
+  EXPECT_NEAR(r.angle_deg, limit_deg(0.15), 2.0);  // 8.53 deg, far below atan(0.8) = 38.7 deg
+}
+
+// ---- Commands ----
+
+int run_command(const std::string& args, std::string* stderr_text = nullptr) {
+  const fs::path err = fs::temp_directory_path() / ("pb_virtual_experiments_" + std::to_string(::getpid()) + ".err");
+  const std::string cmd = std::string(POWDERBED_BINARY) + " " + args + " > /dev/null 2> " + err.string();
+  const int status = std::system(cmd.c_str());
+  if (stderr_text) {
+    std::ifstream in(err);
+    std::stringstream s;
+    s << in.rdbuf();
+    *stderr_text = s.str();
+  }
+  fs::remove(err);
+  return WEXITSTATUS(status);
+}
+
+TEST(ExperimentCommands, ReposeAndSlipWriteSummaries) {
+  const fs::path out = fs::temp_directory_path() / ("pb_ve_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  ASSERT_EQ(run_command("repose " + source_dir + "/data/quick/repose.yaml --out " + (out / "repose").string() +
+                        " --threads 1 --quiet --set base.diameter=0.25e-3 --set settle.max_time=2e-3"),
+            0);
+  nlohmann::json r = pb::io::read_json_file((out / "repose" / "summary.json").string());
+  for (const char* key : {"angle_deg", "angle_per_direction_deg", "particles", "simulated_time_s", "wall_time_s",
+                          "settled", "seed", "config"})
+    EXPECT_TRUE(r.contains(key)) << key;
+  EXPECT_EQ(r["angle_per_direction_deg"].size(), 4u);
+  EXPECT_FALSE(r["settled"].get<bool>());  // 2 ms is too short: reported, not hidden
+  EXPECT_TRUE(fs::exists(out / "repose" / "final.h5"));
+
+  ASSERT_EQ(run_command("slip " + source_dir + "/data/quick/slip.yaml --out " + (out / "slip").string() +
+                        " --threads 1 --quiet --set layer.thickness_diameters=1.5 --set layer.length_diameters=6"
+                        " --set layer.width_diameters=6 --set settle.max_time=3e-3 --set onset.bisection.tolerance_deg=20"
+                        " --set onset.bisection.hold_time=1e-3"),
+            0);
+  nlohmann::json s = pb::io::read_json_file((out / "slip" / "summary.json").string());
+  for (const char* key : {"angle_deg", "particles", "simulated_time_s", "wall_time_s", "settled", "trials", "bracket_deg"})
+    EXPECT_TRUE(s.contains(key)) << key;
+  EXPECT_TRUE(fs::exists(out / "slip" / "final.h5"));
+  fs::remove_all(out);
+}
+
+TEST(ExperimentCommands, BadConfigIsExitCodeTwoAndOneLine) {
+  const fs::path out = fs::temp_directory_path() / ("pb_ve_bad_" + std::to_string(::getpid()));
+  std::string err;
+  EXPECT_EQ(run_command("repose " + source_dir + "/data/quick/repose.yaml --out " + out.string() +
+                        " --set cloud.angle_deg=95", &err),
+            2);
+  EXPECT_NE(err.find("cloud.angle_deg"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(out));  // nothing written
+  EXPECT_EQ(run_command("slip /nonexistent.yaml --out " + out.string(), &err), 2);
+  EXPECT_NE(err.find("/nonexistent.yaml"), std::string::npos) << err;
+}
+
+}  // namespace
