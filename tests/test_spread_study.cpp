@@ -378,4 +378,36 @@ TEST(SpreadCli, RunsAStudyFileAndRejectsBadInputWithExitCode2) {
   fs::remove_all(dir);
 }
 
+// Two MPI ranks share the cases (seeds 1 and 2) and give the serial run's summary. Debian's Open
+// MPI is installed by scripts/install-deps.sh; without mpirun on the PATH there is nothing to test.
+TEST(SpreadMpi, TwoRanksGiveTheSerialSummary) {
+  if (run("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not found";
+  const fs::path dir = temp_dir("mpi");
+  write_text(dir / "micro.yaml", replaced(micro, "seeds: 1}", "seeds: 2}"));
+  const std::string binary = POWDERBED_BINARY, file = (dir / "micro.yaml").string();
+  ASSERT_EQ(run(binary + " spread " + file + " --out " + (dir / "serial").string() + " --threads 1 --quiet > " +
+                (dir / "serial.log").string() + " 2>&1"),
+            0)
+      << read_text(dir / "serial.log");
+  ASSERT_EQ(run("OMPI_MCA_plm_rsh_agent= mpirun --allow-run-as-root --oversubscribe -np 2 " + binary + " spread " +
+                file + " --out " + (dir / "mpi").string() + " --threads 1 > " + (dir / "mpi.log").string() +
+                " 2>&1"),
+            0)
+      << read_text(dir / "mpi.log");
+  const json serial = pb::io::read_json_file((dir / "serial" / "summary.json").string());
+  const json ranks = pb::io::read_json_file((dir / "mpi" / "summary.json").string());
+  ASSERT_EQ(ranks["cases"].size(), 1u);
+  EXPECT_EQ(ranks["cases"][0]["seeds"], json({1, 2}));
+  for (const char* key : {"relative_density", "layer_thickness_m", "mean_diameter_m", "reservoir_mass_fraction",
+                          "reservoir_mean_diameter_m", "dynamic_repose_deg"})
+    EXPECT_EQ(ranks["cases"][0][key], serial["cases"][0][key]) << key;
+  // Each rank ran one case of its own.
+  const std::string log = read_text(dir / "mpi.log");
+  EXPECT_NE(log.find("[rank 0] powderbed spread: start speed1000mm_s-gap80um-seed1"), std::string::npos) << log;
+  EXPECT_NE(log.find("[rank 1] powderbed spread: start speed1000mm_s-gap80um-seed2"), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(dir / "mpi" / "cases" / "speed1000mm_s-gap80um-seed1" / "result.json"));
+  EXPECT_TRUE(fs::exists(dir / "mpi" / "cases" / "speed1000mm_s-gap80um-seed2" / "result.json"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
