@@ -1,6 +1,5 @@
 #include "studies/spread_study.hpp"
 
-#include <hdf5.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -18,17 +17,14 @@
 #include <stdexcept>
 #include <thread>
 
-#ifdef POWDERBED_WITH_MPI
-#include <mpi.h>
-#endif
-
 #include "core/simulation.hpp"
-#include "io/hdf5_handle.hpp"
 #include "io/hdf5_writer.hpp"
+#include "io/snapshot_file.hpp"
 #include "io/json_writer.hpp"
 #include "io/version.hpp"
 #include "studies/bed_analysis.hpp"
 #include "studies/bed_fill.hpp"
+#include "studies/spread_log.hpp"
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -36,9 +32,11 @@ using nlohmann::json;
 
 namespace pb::studies {
 
-namespace {
+namespace detail {
 
+namespace {
 std::mutex log_mutex;
+}
 
 void log_line(const CaseRunOptions& o, const std::string& text) {
   if (o.quiet) return;
@@ -47,7 +45,6 @@ void log_line(const CaseRunOptions& o, const std::string& text) {
   std::fflush(stderr);
 }
 
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 std::string format(const char* fmt, ...) {
   char buffer[1024];
   va_list args;
@@ -56,6 +53,13 @@ std::string format(const char* fmt, ...) {
   va_end(args);
   return buffer;
 }
+
+}  // namespace detail
+
+namespace {
+
+using detail::format;
+using detail::log_line;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -74,14 +78,6 @@ Arrays arrays_of(const Simulation& sim) {
 
 // ---------------------------------------------------------------- snapshots
 
-struct Snapshot {
-  double time = 0.0;
-  std::int64_t step = 0;
-  std::string stage;
-  double blade_front = 0.0;
-  io::ParticleState state;  // sorted by id; config and seeds left empty
-};
-
 class SnapshotRecorder {
  public:
   explicit SnapshotRecorder(double interval) : interval_(interval) {}
@@ -89,100 +85,30 @@ class SnapshotRecorder {
     if (!(interval_ > 0.0)) return;
     const double t = sim.time();
     if (t + 0.5 * sim.timestep() < next_) return;
-    Snapshot s;
+    io::StateSnapshot s;
     s.time = t;
     s.step = sim.step_count();
     s.stage = stage;
-    s.blade_front = blade_front;
+    s.numbers = {{"blade_front_x_m", blade_front}};
     s.state = io::capture_state(sim, "", {});
     snapshots_.push_back(std::move(s));
     next_ = (std::floor(t / interval_ + 1e-9) + 1.0) * interval_;
   }
-  const std::vector<Snapshot>& snapshots() const { return snapshots_; }
+  const std::vector<io::StateSnapshot>& snapshots() const { return snapshots_; }
 
  private:
   double interval_;
   double next_ = 0.0;
-  std::vector<Snapshot> snapshots_;
+  std::vector<io::StateSnapshot> snapshots_;
 };
 
-// ---------------------------------------------------------------- HDF5 result
-
-using io::detail::h5_check;
-using io::detail::H5Handle;
-
-void h5_array(hid_t group, const char* name, hid_t type, const void* data, hsize_t rows, hsize_t columns) {
-  const hsize_t dims[2] = {rows, columns};
-  H5Handle space(H5Screate_simple(columns > 1 ? 2 : 1, dims, nullptr), H5Sclose, "create a dataspace");
-  H5Handle set(H5Dcreate2(group, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
-               std::string("create dataset ") + name);
-  if (rows > 0)
-    h5_check(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), std::string("write ") + name);
-}
-
-void h5_vectors(hid_t group, const char* name, const std::vector<Vec3>& v) {
-  std::vector<double> flat;
-  flat.reserve(3 * v.size());
-  for (const Vec3& x : v) flat.insert(flat.end(), {x[0], x[1], x[2]});
-  h5_array(group, name, H5T_NATIVE_DOUBLE, flat.data(), v.size(), 3);
-}
-
-void h5_attribute(hid_t object, const char* name, hid_t type, const void* value) {
-  H5Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create a dataspace");
-  H5Handle attr(H5Acreate2(object, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                std::string("create attribute ") + name);
-  h5_check(H5Awrite(attr, type, value), std::string("write attribute ") + name);
-}
-
-void h5_double(hid_t object, const char* name, double v) {
-  h5_attribute(object, name, H5T_NATIVE_DOUBLE, &v);
-}
-
-void h5_string(hid_t object, const char* name, const std::string& text) {
-  H5Handle type(io::detail::h5_string_type(), H5Tclose, "create a string type");
-  const char* data = text.c_str();
-  h5_attribute(object, name, type, &data);
-}
-
-// The final state in io's particle-state layout (read_particle_state reads it), plus
-// /snapshots/NNNNNN groups and the case's parameters as root attributes.
+// The final state, the snapshots and the case's parameters (io/snapshot_file.hpp).
 void write_case_h5(const std::string& path, const io::ParticleState& final_state,
-                   const std::vector<Snapshot>& snapshots, const SpreadCase& c, double interval) {
-  const std::string partial = path + ".partial";
-  try {
-    io::write_particle_state(partial, final_state);
-    io::detail::h5_silence_errors();
-    {
-      H5Handle file(H5Fopen(partial.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose, "open " + partial);
-      h5_string(file, "case", c.name);
-      h5_double(file, "blade_speed_m_s", c.blade_speed);
-      h5_double(file, "layer_gap_m", c.layer_gap);
-      H5Handle group(H5Gcreate2(file, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                     "create group /snapshots");
-      h5_double(group, "interval_s", interval);
-      for (std::size_t k = 0; k < snapshots.size(); ++k) {
-        const Snapshot& s = snapshots[k];
-        char name[32];
-        std::snprintf(name, sizeof name, "%06zu", k);
-        H5Handle g(H5Gcreate2(group, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                   std::string("create group /snapshots/") + name);
-        h5_vectors(g, "position", s.state.position);
-        h5_vectors(g, "velocity", s.state.velocity);
-        h5_array(g, "diameter", H5T_NATIVE_DOUBLE, s.state.diameter.data(), s.state.size(), 1);
-        h5_array(g, "id", H5T_NATIVE_INT64, s.state.id.data(), s.state.size(), 1);
-        h5_double(g, "time_s", s.time);
-        h5_attribute(g, "step", H5T_NATIVE_INT64, &s.step);
-        h5_string(g, "stage", s.stage);
-        h5_double(g, "blade_front_x_m", s.blade_front);
-      }
-      h5_check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + partial);
-    }
-    fs::rename(partial, path);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove(partial, ignored);
-    throw;
-  }
+                   const std::vector<io::StateSnapshot>& snapshots, const SpreadCase& c, double interval) {
+  io::ResultAttributes attributes;
+  attributes.strings = {{"case", c.name}};
+  attributes.numbers = {{"blade_speed_m_s", c.blade_speed}, {"layer_gap_m", c.layer_gap}};
+  io::write_state_with_snapshots(path, final_state, snapshots, interval, attributes);
 }
 
 // ---------------------------------------------------------------- stages
@@ -659,259 +585,6 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     }
     throw BlowUpError(e.what() + where, e.particle_a, e.particle_b, e.step, e.time);
   }
-}
-
-// ---------------------------------------------------------------- aggregation
-
-namespace {
-
-json mean_std_json(const std::vector<double>& v) {
-  const MeanStd m = mean_std(v);
-  return {{"mean", m.count ? json(m.mean) : json(nullptr)}, {"std", m.std}, {"n", m.count}};
-}
-
-// Per-sub-region mean and std over the results; `skip_empty` leaves out seeds whose sub-region
-// holds no particle (the mean diameter is undefined there; density and thickness are 0).
-json per_slice(const std::vector<const json*>& results, const char* key, bool skip_empty, int slices) {
-  json mean = json::array(), std = json::array(), n = json::array();
-  for (int k = 0; k < slices; ++k) {
-    std::vector<double> v;
-    for (const json* r : results) {
-      const json& bed = (*r)["bed"];
-      if (!bed.contains(key) || bed[key].size() <= static_cast<std::size_t>(k)) continue;
-      if (skip_empty && bed["particles"][k].get<std::size_t>() == 0) continue;
-      v.push_back(bed[key][k].get<double>());
-    }
-    const MeanStd m = mean_std(v);
-    mean.push_back(m.count ? m.mean : 0.0);
-    std.push_back(m.std);
-    n.push_back(m.count);
-  }
-  return {{"mean", mean}, {"std", std}, {"n", n}};
-}
-
-}  // namespace
-
-json aggregate_spread(const SpreadConfig& cfg, const std::vector<json>& results) {
-  json cases = json::array();
-  for (double u : cfg.blade_speeds)
-    for (double gap : cfg.layer_gaps) {
-      std::vector<const json*> mine;
-      json seeds = json::array(), missing = json::array(), walls = json::array();
-      for (std::uint64_t s : cfg.seeds) {
-        const json* found = nullptr;
-        for (const json& r : results)
-          if (r.value("blade_speed_m_s", -1.0) == u && r.value("layer_gap_m", -1.0) == gap &&
-              r.value("seed", std::uint64_t{0}) == s && r.contains("bed"))
-            found = &r;
-        if (found) {
-          mine.push_back(found);
-          seeds.push_back(s);
-          walls.push_back((*found)["wall_time_s"]);
-        } else {
-          missing.push_back(s);
-        }
-      }
-      std::vector<double> mass_fraction, d_before, d_after, angle, heap_mass, wall;
-      for (const json* r : mine) {
-        mass_fraction.push_back((*r)["reservoir"]["mass_fraction"].get<double>());
-        d_before.push_back((*r)["reservoir"]["mean_diameter_before_m"].get<double>());
-        d_after.push_back((*r)["reservoir"]["mean_diameter_after_m"].get<double>());
-        if (!(*r)["heap"]["steady_angle_deg"].is_null())
-          angle.push_back((*r)["heap"]["steady_angle_deg"].get<double>());
-        heap_mass.push_back((*r)["heap"]["mass_at_deposition_start_kg"].get<double>());
-        wall.push_back((*r)["wall_time_s"].get<double>());
-      }
-      json centres = json::array();
-      const double begin =
-          cfg.geometry.accumulation_start + cfg.geometry.accumulation_length + cfg.geometry.zone_gap;
-      const double dx = cfg.geometry.deposition_length / cfg.analysis.sub_regions;
-      for (int k = 0; k < cfg.analysis.sub_regions; ++k) centres.push_back(begin + (k + 0.5) * dx);
-      const MeanStd before = mean_std(d_before), after = mean_std(d_after);
-      json entry;
-      entry["name"] = group_name(u, gap);
-      entry["blade_speed_m_s"] = u;
-      entry["layer_gap_m"] = gap;
-      entry["seeds"] = seeds;
-      entry["missing_seeds"] = missing;
-      entry["sub_region_x_centre_m"] = centres;
-      entry["relative_density"] = per_slice(mine, "relative_density", false, cfg.analysis.sub_regions);
-      entry["layer_thickness_m"] = per_slice(mine, "layer_thickness_m", false, cfg.analysis.sub_regions);
-      entry["mean_diameter_m"] = per_slice(mine, "mean_diameter_m", true, cfg.analysis.sub_regions);
-      entry["reservoir_mass_fraction"] = mean_std_json(mass_fraction);
-      entry["reservoir_mean_diameter_m"] = {{"before", before.count ? json(before.mean) : json(nullptr)},
-                                            {"after", after.count ? json(after.mean) : json(nullptr)},
-                                            {"before_std", before.std},
-                                            {"after_std", after.std}};
-      entry["dynamic_repose_deg"] = mean_std_json(angle);
-      entry["heap_mass_at_deposition_start_kg"] = mean_std_json(heap_mass);
-      entry["wall_time_s"] = std::accumulate(wall.begin(), wall.end(), 0.0);
-      entry["wall_time_s_per_seed"] = walls;
-      cases.push_back(entry);
-    }
-  return cases;
-}
-
-json write_spread_summary(const SpreadConfig& cfg, const std::string& out_dir) {
-  std::vector<json> results;
-  for (const SpreadCase& c : cfg.cases()) {
-    const std::string dir = case_directory(out_dir, c);
-    if (!case_finished(cfg, c, dir)) continue;
-    results.push_back(io::read_json_file((fs::path(dir) / "result.json").string()));
-  }
-  json summary;
-  summary["study"] = "spreading";
-  summary["config_file"] = cfg.file;
-  summary["calibration"] = cfg.calibration_source;
-  summary["calibration_parameters"] = cfg.calibration_keys;
-  summary["powderbed_version"] = version();
-  summary["git_revision"] = git_revision();
-  summary["config"] = cfg.resolved_yaml;
-  summary["statistics"] = "mean and sample standard deviation (n - 1) over the seeds found";
-  summary["cases"] = aggregate_spread(cfg, results);
-  io::write_json_file((fs::path(out_dir) / "summary.json").string(), summary);
-  return summary;
-}
-
-// ---------------------------------------------------------------- the sweep
-
-std::vector<SpreadCase> schedule_order(const SpreadConfig& cfg) {
-  std::vector<SpreadCase> cases = cfg.cases();
-  std::stable_sort(cases.begin(), cases.end(), [](const SpreadCase& a, const SpreadCase& b) {
-    if (a.blade_speed != b.blade_speed) return a.blade_speed < b.blade_speed;  // slow = long first
-    return false;
-  });
-  return cases;
-}
-
-std::vector<int> assign_ranks(const SpreadConfig& cfg, const std::vector<SpreadCase>& ordered, int ranks) {
-  // Cost ~ fill + travel time of the blade; the fill is taken as a fixed 0.02 s.
-  const double travel = cfg.geometry.deposition_length + cfg.geometry.zone_gap +
-                        cfg.geometry.accumulation_length + cfg.geometry.blade_start_clearance +
-                        cfg.geometry.blade_overrun;
-  std::vector<double> load(std::max(1, ranks), 0.0);
-  std::vector<int> out;
-  for (const SpreadCase& c : ordered) {
-    const int r = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
-    load[r] += 0.02 + travel / c.blade_speed;
-    out.push_back(r);
-  }
-  return out;
-}
-
-SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
-  SweepOutcome out;
-#ifdef POWDERBED_WITH_MPI
-  // Under mpirun (or another launcher) the ranks share the cases; a plain start runs alone.
-  static const bool launched =
-      std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
-  if (launched) {
-    int ready = 0;
-    MPI_Initialized(&ready);
-    if (!ready) {
-      int provided = 0;
-      MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
-      std::atexit([] {
-        int finalized = 0;
-        MPI_Finalized(&finalized);
-        if (!finalized) MPI_Finalize();
-      });
-    }
-    MPI_Comm_rank(MPI_COMM_WORLD, &out.rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &out.ranks);
-  }
-#endif
-  CaseRunOptions base;
-  base.quiet = so.quiet;
-  base.progress_interval_s = so.progress_interval_s;
-  if (out.ranks > 1) base.log_prefix = "[rank " + std::to_string(out.rank) + "] ";
-
-  const std::vector<SpreadCase> ordered = schedule_order(cfg);
-  const std::vector<int> rank_of = assign_ranks(cfg, ordered, out.ranks);
-  out.cases = ordered.size();
-  std::vector<SpreadCase> pending;
-  for (std::size_t k = 0; k < ordered.size(); ++k) {
-    if (rank_of[k] != out.rank) continue;
-    const SpreadCase& c = ordered[k];
-    std::string why;
-    if (case_finished(cfg, c, case_directory(so.out_dir, c), &why)) {
-      ++out.skipped;
-      log_line(base, format("skip %s (finished)", c.name.c_str()));
-      continue;
-    }
-    if (why.find("different config") != std::string::npos)
-      log_line(base, format("rerun %s: %s", c.name.c_str(), why.c_str()));
-    pending.push_back(c);
-  }
-
-  const int threads = so.threads > 0 ? so.threads : omp_get_max_threads();
-  const int jobs =
-      std::max(1, std::min<int>(so.jobs > 0 ? so.jobs : threads, static_cast<int>(pending.size())));
-  const int per_case = std::max(1, threads / jobs);
-  std::atomic<std::size_t> next{0};
-  std::mutex failures_mutex;
-  std::atomic<std::size_t> started{0};
-  auto worker = [&] {
-    CaseRunOptions o = base;
-    o.threads = per_case;
-    omp_set_num_threads(per_case);
-    for (std::size_t k = next++; k < pending.size(); k = next++) {
-      const SpreadCase& c = pending[k];
-      const std::size_t index = ++started;
-      log_line(o, format("start %s (%zu of %zu here) on %d thread(s)", c.name.c_str(), index, pending.size(),
-                         per_case));
-      try {
-        const json r = run_spread_case(cfg, c, case_directory(so.out_dir, c), o);
-        const json& angle = r["heap"]["steady_angle_deg"];
-        log_line(o, format("done %s in %.1f s wall: steady angle %s deg, reservoir mass fraction %.3f, "
-                           "%zu particles in the bed, %zu crushed",
-                           c.name.c_str(), r["wall_time_s"].get<double>(),
-                           angle.is_null() ? "n/a" : format("%.1f", angle.get<double>()).c_str(),
-                           r["reservoir"]["mass_fraction"].get<double>(),
-                           r["bed"]["total_particles"].get<std::size_t>(),
-                           r["crushed"]["count"].get<std::size_t>()));
-      } catch (const std::exception& e) {
-        log_line(o, format("FAILED %s: %s", c.name.c_str(), e.what()));
-        std::lock_guard<std::mutex> lock(failures_mutex);
-        out.failures.push_back(c.name + ": " + e.what());
-      }
-    }
-  };
-  if (!pending.empty()) {
-    log_line(base, format("%zu case(s) to run, %d at a time with %d thread(s) each", pending.size(), jobs,
-                          per_case));
-    if (jobs == 1) {
-      worker();
-    } else {
-      std::vector<std::thread> pool;
-      for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
-      for (auto& t : pool) t.join();
-    }
-  }
-  out.ran = pending.size() - out.failures.size();
-  std::sort(out.failures.begin(), out.failures.end());
-  out.failed = out.failures.size();
-
-#ifdef POWDERBED_WITH_MPI
-  if (out.ranks > 1) MPI_Barrier(MPI_COMM_WORLD);
-#endif
-  if (out.rank == 0) {
-    fs::create_directories(so.out_dir);
-    out.summary = write_spread_summary(cfg, so.out_dir);
-  }
-#ifdef POWDERBED_WITH_MPI
-  // Every rank learns how many cases failed anywhere, so all exit alike.
-  if (out.ranks > 1) {
-    long local_failed = static_cast<long>(out.failures.size()), total_failed = 0;
-    MPI_Allreduce(&local_failed, &total_failed, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
-    out.failed = static_cast<std::size_t>(total_failed);
-    long counts[2] = {static_cast<long>(out.ran), static_cast<long>(out.skipped)}, totals[2] = {0, 0};
-    MPI_Allreduce(counts, totals, 2, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
-    out.ran = static_cast<std::size_t>(totals[0]);
-    out.skipped = static_cast<std::size_t>(totals[1]);
-  }
-#endif
-  return out;
 }
 
 }  // namespace pb::studies

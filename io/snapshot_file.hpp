@@ -1,0 +1,36 @@
+#pragma once
+// A result file with a final particle state and snapshots (HDF5), as the spreading study writes:
+//   the particle-state layout of hdf5_writer.hpp (the final state; read_particle_state reads it),
+//   root attributes: the given strings and numbers (e.g. the case's name, speed and gap),
+//   /snapshots (attribute interval_s) / NNNNNN:
+//     position, velocity N x 3 float64, diameter N float64, id N int64 (sorted by id);
+//     attributes time_s, step, stage and the snapshot's own numbers (e.g. blade_front_x_m).
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "io/hdf5_writer.hpp"
+
+namespace pb::io {
+
+struct StateSnapshot {
+  double time = 0.0;  // s
+  std::int64_t step = 0;
+  std::string stage;
+  std::vector<std::pair<std::string, double>> numbers;  // extra attributes, SI
+  ParticleState state;  // config and seeds are not written per snapshot
+};
+
+struct ResultAttributes {
+  std::vector<std::pair<std::string, std::string>> strings;
+  std::vector<std::pair<std::string, double>> numbers;
+};
+
+// Writes PATH.partial and renames it to PATH, so PATH is either absent or complete.
+// Throws std::runtime_error on failure (nothing is left behind).
+void write_state_with_snapshots(const std::string& path, const ParticleState& final_state,
+                                const std::vector<StateSnapshot>& snapshots, double interval_s,
+                                const ResultAttributes& attributes);
+
+}  // namespace pb::io

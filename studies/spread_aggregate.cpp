@@ -1,0 +1,130 @@
+// Aggregation of a spreading study: DIR/summary.json from the finished cases' result.json files
+// (mean and sample standard deviation over the seeds), read back from disk.
+#include <filesystem>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "io/json_writer.hpp"
+#include "io/version.hpp"
+#include "studies/bed_analysis.hpp"
+#include "studies/spread_study.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace pb::studies {
+
+// ---------------------------------------------------------------- aggregation
+
+namespace {
+
+json mean_std_json(const std::vector<double>& v) {
+  const MeanStd m = mean_std(v);
+  return {{"mean", m.count ? json(m.mean) : json(nullptr)}, {"std", m.std}, {"n", m.count}};
+}
+
+// Per-sub-region mean and std over the results; `skip_empty` leaves out seeds whose sub-region
+// holds no particle (the mean diameter is undefined there; density and thickness are 0).
+json per_slice(const std::vector<const json*>& results, const char* key, bool skip_empty, int slices) {
+  json mean = json::array(), std = json::array(), n = json::array();
+  for (int k = 0; k < slices; ++k) {
+    std::vector<double> v;
+    for (const json* r : results) {
+      const json& bed = (*r)["bed"];
+      if (!bed.contains(key) || bed[key].size() <= static_cast<std::size_t>(k)) continue;
+      if (skip_empty && bed["particles"][k].get<std::size_t>() == 0) continue;
+      v.push_back(bed[key][k].get<double>());
+    }
+    const MeanStd m = mean_std(v);
+    mean.push_back(m.count ? m.mean : 0.0);
+    std.push_back(m.std);
+    n.push_back(m.count);
+  }
+  return {{"mean", mean}, {"std", std}, {"n", n}};
+}
+
+}  // namespace
+
+json aggregate_spread(const SpreadConfig& cfg, const std::vector<json>& results) {
+  json cases = json::array();
+  for (double u : cfg.blade_speeds)
+    for (double gap : cfg.layer_gaps) {
+      std::vector<const json*> mine;
+      json seeds = json::array(), missing = json::array(), walls = json::array();
+      for (std::uint64_t s : cfg.seeds) {
+        const json* found = nullptr;
+        for (const json& r : results)
+          if (r.value("blade_speed_m_s", -1.0) == u && r.value("layer_gap_m", -1.0) == gap &&
+              r.value("seed", std::uint64_t{0}) == s && r.contains("bed"))
+            found = &r;
+        if (found) {
+          mine.push_back(found);
+          seeds.push_back(s);
+          walls.push_back((*found)["wall_time_s"]);
+        } else {
+          missing.push_back(s);
+        }
+      }
+      std::vector<double> mass_fraction, d_before, d_after, angle, heap_mass, wall;
+      for (const json* r : mine) {
+        mass_fraction.push_back((*r)["reservoir"]["mass_fraction"].get<double>());
+        d_before.push_back((*r)["reservoir"]["mean_diameter_before_m"].get<double>());
+        d_after.push_back((*r)["reservoir"]["mean_diameter_after_m"].get<double>());
+        if (!(*r)["heap"]["steady_angle_deg"].is_null())
+          angle.push_back((*r)["heap"]["steady_angle_deg"].get<double>());
+        heap_mass.push_back((*r)["heap"]["mass_at_deposition_start_kg"].get<double>());
+        wall.push_back((*r)["wall_time_s"].get<double>());
+      }
+      json centres = json::array();
+      const double begin =
+          cfg.geometry.accumulation_start + cfg.geometry.accumulation_length + cfg.geometry.zone_gap;
+      const double dx = cfg.geometry.deposition_length / cfg.analysis.sub_regions;
+      for (int k = 0; k < cfg.analysis.sub_regions; ++k) centres.push_back(begin + (k + 0.5) * dx);
+      const MeanStd before = mean_std(d_before), after = mean_std(d_after);
+      json entry;
+      entry["name"] = group_name(u, gap);
+      entry["blade_speed_m_s"] = u;
+      entry["layer_gap_m"] = gap;
+      entry["seeds"] = seeds;
+      entry["missing_seeds"] = missing;
+      entry["sub_region_x_centre_m"] = centres;
+      entry["relative_density"] = per_slice(mine, "relative_density", false, cfg.analysis.sub_regions);
+      entry["layer_thickness_m"] = per_slice(mine, "layer_thickness_m", false, cfg.analysis.sub_regions);
+      entry["mean_diameter_m"] = per_slice(mine, "mean_diameter_m", true, cfg.analysis.sub_regions);
+      entry["reservoir_mass_fraction"] = mean_std_json(mass_fraction);
+      entry["reservoir_mean_diameter_m"] = {{"before", before.count ? json(before.mean) : json(nullptr)},
+                                            {"after", after.count ? json(after.mean) : json(nullptr)},
+                                            {"before_std", before.std},
+                                            {"after_std", after.std}};
+      entry["dynamic_repose_deg"] = mean_std_json(angle);
+      entry["heap_mass_at_deposition_start_kg"] = mean_std_json(heap_mass);
+      entry["wall_time_s"] = std::accumulate(wall.begin(), wall.end(), 0.0);
+      entry["wall_time_s_per_seed"] = walls;
+      cases.push_back(entry);
+    }
+  return cases;
+}
+
+json write_spread_summary(const SpreadConfig& cfg, const std::string& out_dir) {
+  std::vector<json> results;
+  for (const SpreadCase& c : cfg.cases()) {
+    const std::string dir = case_directory(out_dir, c);
+    if (!case_finished(cfg, c, dir)) continue;
+    results.push_back(io::read_json_file((fs::path(dir) / "result.json").string()));
+  }
+  json summary;
+  summary["study"] = "spreading";
+  summary["config_file"] = cfg.file;
+  summary["calibration"] = cfg.calibration_source;
+  summary["calibration_parameters"] = cfg.calibration_keys;
+  summary["powderbed_version"] = version();
+  summary["git_revision"] = git_revision();
+  summary["config"] = cfg.resolved_yaml;
+  summary["statistics"] = "mean and sample standard deviation (n - 1) over the seeds found";
+  summary["cases"] = aggregate_spread(cfg, results);
+  io::write_json_file((fs::path(out_dir) / "summary.json").string(), summary);
+  return summary;
+}
+
+}  // namespace pb::studies

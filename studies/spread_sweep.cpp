@@ -1,0 +1,170 @@
+// The sweep of a spreading study: the pending cases in a fixed order, shared among MPI ranks
+// (no communication but a barrier and two sums) and run on a pool of threads within each rank.
+#include <omp.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#ifdef POWDERBED_WITH_MPI
+#include <mpi.h>
+#endif
+
+#include "studies/spread_log.hpp"
+#include "studies/spread_study.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace pb::studies {
+
+using detail::format;
+using detail::log_line;
+
+// ---------------------------------------------------------------- the sweep
+
+std::vector<SpreadCase> schedule_order(const SpreadConfig& cfg) {
+  std::vector<SpreadCase> cases = cfg.cases();
+  std::stable_sort(cases.begin(), cases.end(), [](const SpreadCase& a, const SpreadCase& b) {
+    if (a.blade_speed != b.blade_speed) return a.blade_speed < b.blade_speed;  // slow = long first
+    return false;
+  });
+  return cases;
+}
+
+std::vector<int> assign_ranks(const SpreadConfig& cfg, const std::vector<SpreadCase>& ordered, int ranks) {
+  // Cost ~ fill + travel time of the blade; the fill is taken as a fixed 0.02 s.
+  const double travel = cfg.geometry.deposition_length + cfg.geometry.zone_gap +
+                        cfg.geometry.accumulation_length + cfg.geometry.blade_start_clearance +
+                        cfg.geometry.blade_overrun;
+  std::vector<double> load(std::max(1, ranks), 0.0);
+  std::vector<int> out;
+  for (const SpreadCase& c : ordered) {
+    const int r = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
+    load[r] += 0.02 + travel / c.blade_speed;
+    out.push_back(r);
+  }
+  return out;
+}
+
+SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
+  SweepOutcome out;
+#ifdef POWDERBED_WITH_MPI
+  // Under mpirun (or another launcher) the ranks share the cases; a plain start runs alone.
+  static const bool launched =
+      std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
+  if (launched) {
+    int ready = 0;
+    MPI_Initialized(&ready);
+    if (!ready) {
+      int provided = 0;
+      MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+      std::atexit([] {
+        int finalized = 0;
+        MPI_Finalized(&finalized);
+        if (!finalized) MPI_Finalize();
+      });
+    }
+    MPI_Comm_rank(MPI_COMM_WORLD, &out.rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &out.ranks);
+  }
+#endif
+  CaseRunOptions base;
+  base.quiet = so.quiet;
+  base.progress_interval_s = so.progress_interval_s;
+  if (out.ranks > 1) base.log_prefix = "[rank " + std::to_string(out.rank) + "] ";
+
+  const std::vector<SpreadCase> ordered = schedule_order(cfg);
+  const std::vector<int> rank_of = assign_ranks(cfg, ordered, out.ranks);
+  out.cases = ordered.size();
+  std::vector<SpreadCase> pending;
+  for (std::size_t k = 0; k < ordered.size(); ++k) {
+    if (rank_of[k] != out.rank) continue;
+    const SpreadCase& c = ordered[k];
+    std::string why;
+    if (case_finished(cfg, c, case_directory(so.out_dir, c), &why)) {
+      ++out.skipped;
+      log_line(base, format("skip %s (finished)", c.name.c_str()));
+      continue;
+    }
+    if (why.find("different config") != std::string::npos)
+      log_line(base, format("rerun %s: %s", c.name.c_str(), why.c_str()));
+    pending.push_back(c);
+  }
+
+  const int threads = so.threads > 0 ? so.threads : omp_get_max_threads();
+  const int jobs =
+      std::max(1, std::min<int>(so.jobs > 0 ? so.jobs : threads, static_cast<int>(pending.size())));
+  const int per_case = std::max(1, threads / jobs);
+  std::atomic<std::size_t> next{0};
+  std::mutex failures_mutex;
+  std::atomic<std::size_t> started{0};
+  auto worker = [&] {
+    CaseRunOptions o = base;
+    o.threads = per_case;
+    omp_set_num_threads(per_case);
+    for (std::size_t k = next++; k < pending.size(); k = next++) {
+      const SpreadCase& c = pending[k];
+      const std::size_t index = ++started;
+      log_line(o, format("start %s (%zu of %zu here) on %d thread(s)", c.name.c_str(), index, pending.size(),
+                         per_case));
+      try {
+        const json r = run_spread_case(cfg, c, case_directory(so.out_dir, c), o);
+        const json& angle = r["heap"]["steady_angle_deg"];
+        log_line(o, format("done %s in %.1f s wall: steady angle %s deg, reservoir mass fraction %.3f, "
+                           "%zu particles in the bed, %zu crushed",
+                           c.name.c_str(), r["wall_time_s"].get<double>(),
+                           angle.is_null() ? "n/a" : format("%.1f", angle.get<double>()).c_str(),
+                           r["reservoir"]["mass_fraction"].get<double>(),
+                           r["bed"]["total_particles"].get<std::size_t>(),
+                           r["crushed"]["count"].get<std::size_t>()));
+      } catch (const std::exception& e) {
+        log_line(o, format("FAILED %s: %s", c.name.c_str(), e.what()));
+        std::lock_guard<std::mutex> lock(failures_mutex);
+        out.failures.push_back(c.name + ": " + e.what());
+      }
+    }
+  };
+  if (!pending.empty()) {
+    log_line(base, format("%zu case(s) to run, %d at a time with %d thread(s) each", pending.size(), jobs,
+                          per_case));
+    if (jobs == 1) {
+      worker();
+    } else {
+      std::vector<std::thread> pool;
+      for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+      for (auto& t : pool) t.join();
+    }
+  }
+  out.ran = pending.size() - out.failures.size();
+  std::sort(out.failures.begin(), out.failures.end());
+  out.failed = out.failures.size();
+
+#ifdef POWDERBED_WITH_MPI
+  if (out.ranks > 1) MPI_Barrier(MPI_COMM_WORLD);
+#endif
+  if (out.rank == 0) {
+    fs::create_directories(so.out_dir);
+    out.summary = write_spread_summary(cfg, so.out_dir);
+  }
+#ifdef POWDERBED_WITH_MPI
+  // Every rank learns how many cases failed anywhere, so all exit alike.
+  if (out.ranks > 1) {
+    long local_failed = static_cast<long>(out.failures.size()), total_failed = 0;
+    MPI_Allreduce(&local_failed, &total_failed, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+    out.failed = static_cast<std::size_t>(total_failed);
+    long counts[2] = {static_cast<long>(out.ran), static_cast<long>(out.skipped)}, totals[2] = {0, 0};
+    MPI_Allreduce(counts, totals, 2, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+    out.ran = static_cast<std::size_t>(totals[0]);
+    out.skipped = static_cast<std::size_t>(totals[1]);
+  }
+#endif
+  return out;
+}
+
+}  // namespace pb::studies
