@@ -39,9 +39,28 @@ struct SavedState {
   std::vector<double> diameter;
 };
 
+// FNV-1a of the geometry's values and the powder's material: a settled bed cached for another
+// geometry (e.g. before a default dimension changed) must not be reused, it would overlap the walls.
+std::uint64_t bed_fingerprint(const studies::SpreadingGeometry& g, const Material& m) {
+  static_assert(sizeof(studies::SpreadingGeometry) % sizeof(double) == 0, "only doubles");
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, std::size_t bytes) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  mix(&g, sizeof g);
+  for (double v : {m.density, m.youngs_modulus, m.poisson_ratio, m.restitution, m.sliding_friction,
+                   m.rolling_friction, m.cohesion_energy_density})
+    mix(&v, sizeof v);
+  return h;
+}
+
 std::string cache_file(const BenchOptions& o) {
+  char hash[32];
+  std::snprintf(hash, sizeof hash, "%016llx",
+                static_cast<unsigned long long>(bed_fingerprint(studies::SpreadingGeometry{}, studies::paper_powder())));
   return o.cache_dir + "/settled-" + std::to_string(o.particles) + "-seed" + std::to_string(o.seed) +
-         "-dt" + std::to_string(static_cast<long>(std::lround(o.timestep * 1e12))) + "ps.bin";
+         "-dt" + std::to_string(static_cast<long>(std::lround(o.timestep * 1e12))) + "ps-" + hash + ".bin";
 }
 
 bool load_state(const std::string& path, SavedState& s) {
