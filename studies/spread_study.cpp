@@ -20,6 +20,7 @@
 #include "core/simulation.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/snapshot_file.hpp"
+#include "io/xdmf.hpp"
 #include "io/json_writer.hpp"
 #include "io/version.hpp"
 #include "studies/bed_analysis.hpp"
@@ -109,6 +110,17 @@ void write_case_h5(const std::string& path, const io::ParticleState& final_state
   attributes.strings = {{"case", c.name}};
   attributes.numbers = {{"blade_speed_m_s", c.blade_speed}, {"layer_gap_m", c.layer_gap}};
   io::write_state_with_snapshots(path, final_state, snapshots, interval, attributes);
+  // result.xmf beside it: ParaView opens the snapshots and the final state as one time series.
+  std::vector<io::XdmfFrame> frames;
+  char group[48];
+  for (std::size_t k = 0; k < snapshots.size(); ++k) {
+    std::snprintf(group, sizeof group, "/snapshots/%06zu", k);
+    frames.push_back({snapshots[k].time, snapshots[k].state.size(), group});
+  }
+  if (frames.empty() || final_state.time_s > frames.back().time)
+    frames.push_back({final_state.time_s, final_state.size(), "/particles"});
+  const fs::path h5(path);
+  io::write_xdmf((h5.parent_path() / (h5.stem().string() + ".xmf")).string(), h5.filename().string(), frames);
 }
 
 // ---------------------------------------------------------------- stages

@@ -295,6 +295,7 @@ TEST(SpreadStudy, MicroCaseWritesItsFilesSkipsWhenFinishedAndIsThreadIndependent
   EXPECT_GT(r["heap"]["series"]["time_s"].size(), 10u);
   EXPECT_GT(r["reservoir"]["feedstock"]["particles"].get<std::size_t>(), 40u);
   EXPECT_GT(r["snapshots"].get<std::size_t>(), 0u);
+  EXPECT_TRUE(fs::exists(case_dir / "result.xmf"));  // ParaView's view of result.h5
   // Every particle of the feedstock is accounted for.
   const json& p = r["particles"];
   EXPECT_EQ(p["inserted"].get<std::size_t>(), 60u);

@@ -1,0 +1,23 @@
+#pragma once
+// XDMF descriptions of particle snapshots, so ParaView (XDMF reader) opens positions, diameters,
+// velocities and ids over time straight from the HDF5 result. The .xmf file refers to datasets
+// of the HDF5 file by its name relative to the .xmf's folder (keep them side by side).
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace pb::io {
+
+struct XdmfFrame {
+  double time = 0.0;        // s
+  std::size_t particles = 0;
+  std::string group;        // HDF5 group holding position (N x 3), velocity (N x 3), diameter, id
+};
+
+// The text of a temporal collection of the frames (one Polyvertex grid each).
+std::string xdmf_text(const std::string& h5_file_name, const std::vector<XdmfFrame>& frames);
+
+// Writes xdmf_text to PATH through a temporary and a rename.
+void write_xdmf(const std::string& path, const std::string& h5_file_name, const std::vector<XdmfFrame>& frames);
+
+}  // namespace pb::io

@@ -1,0 +1,89 @@
+// The XDMF description of a result file (io/xdmf.hpp): every dataset it names exists in the HDF5
+// file with the dimensions it states, frame by frame, and the times are the snapshots' times.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "io/snapshot_file.hpp"
+#include "io/xdmf.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+pb::io::ParticleState state_of(std::size_t n, double t) {
+  pb::io::ParticleState s;
+  for (std::size_t i = 0; i < n; ++i) {
+    s.position.emplace_back(1e-6 * i, 2e-6 * i, 3e-6 * i);
+    s.velocity.emplace_back(0.0, 0.0, -0.1 * i);
+    s.angular_velocity.emplace_back(0.0, 0.0, 0.0);
+    s.diameter.push_back(25e-6);
+    s.id.push_back(static_cast<std::int64_t>(i));
+    s.material.push_back(0);
+  }
+  s.time_s = t;
+  return s;
+}
+
+// Rank and dimensions of DATASET in FILE; rank 0 if it does not exist.
+std::vector<hsize_t> dimensions(const std::string& file, const std::string& dataset) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return {};
+  std::vector<hsize_t> dims;
+  const hid_t d = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
+  if (d >= 0) {
+    const hid_t space = H5Dget_space(d);
+    dims.resize(H5Sget_simple_extent_ndims(space));
+    H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+    H5Sclose(space);
+    H5Dclose(d);
+  }
+  H5Fclose(f);
+  return dims;
+}
+
+TEST(Xdmf, EveryReferencedDatasetExistsWithTheStatedDimensions) {
+  const fs::path dir = fs::temp_directory_path() / ("powderbed-test-xdmf-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string h5 = (dir / "result.h5").string();
+  std::vector<pb::io::StateSnapshot> snaps(2);
+  snaps[0].time = 0.001;
+  snaps[0].state = state_of(5, 0.001);
+  snaps[1].time = 0.002;
+  snaps[1].state = state_of(4, 0.002);  // a particle left
+  pb::io::write_state_with_snapshots(h5, state_of(3, 0.003), snaps, 0.001, {});
+  pb::io::write_xdmf((dir / "result.xmf").string(), "result.h5",
+                     {{0.001, 5, "/snapshots/000000"}, {0.002, 4, "/snapshots/000001"}, {0.003, 3, "/particles"}});
+  std::stringstream text;
+  text << std::ifstream(dir / "result.xmf").rdbuf();
+  const std::string xml = text.str();
+
+  const std::regex item(R"re(<DataItem Dimensions="(\d+)(?: (\d+))?"[^>]*>result\.h5:([^<]+)</DataItem>)re");
+  std::size_t items = 0;
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), item); it != std::sregex_iterator(); ++it, ++items) {
+    const auto dims = dimensions(h5, (*it)[3]);
+    ASSERT_FALSE(dims.empty()) << (*it)[3];
+    EXPECT_EQ(dims[0], std::stoul((*it)[1])) << (*it)[3];
+    if ((*it)[2].matched) {
+      ASSERT_EQ(dims.size(), 2u) << (*it)[3];
+      EXPECT_EQ(dims[1], std::stoul((*it)[2])) << (*it)[3];
+    } else {
+      EXPECT_EQ(dims.size(), 1u) << (*it)[3];
+    }
+  }
+  EXPECT_EQ(items, 3u * 4u);  // position, diameter, velocity, id per frame
+  const std::regex time(R"re(<Time Value="([^"]+)"/>)re");
+  std::vector<double> times;
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), time); it != std::sregex_iterator(); ++it)
+    times.push_back(std::stod((*it)[1]));
+  EXPECT_EQ(times, (std::vector<double>{0.001, 0.002, 0.003}));
+  fs::remove_all(dir);
+}
+
+}  // namespace
