@@ -26,6 +26,22 @@ void attribute(std::ostringstream& out, const char* name, const char* type, cons
   out << "        </Attribute>\n";
 }
 
+void wall_grid(std::ostringstream& out, const TriangleMesh& m) {
+  const std::size_t t = m.triangles.size(), v = m.vertices.size();
+  out << "        <Grid Name=\"walls\" GridType=\"Uniform\">\n"
+      << "          <Topology TopologyType=\"Triangle\" NumberOfElements=\"" << t << "\">\n"
+      << "            <DataItem Dimensions=\"" << t << " 3\" NumberType=\"Int\" Precision=\"8\" Format=\"XML\">";
+  for (const auto& tri : m.triangles) out << tri[0] << " " << tri[1] << " " << tri[2] << " ";
+  out << "</DataItem>\n          </Topology>\n          <Geometry GeometryType=\"XYZ\">\n"
+      << "            <DataItem Dimensions=\"" << v << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">";
+  for (const Vec3& x : m.vertices) out << x.x() << " " << x.y() << " " << x.z() << " ";
+  out << "</DataItem>\n          </Geometry>\n"
+      << "          <Attribute Name=\"wall\" AttributeType=\"Scalar\" Center=\"Cell\">\n"
+      << "            <DataItem Dimensions=\"" << t << "\" NumberType=\"Int\" Precision=\"8\" Format=\"XML\">";
+  for (std::int64_t w : m.wall) out << w << " ";
+  out << "</DataItem>\n          </Attribute>\n        </Grid>\n";
+}
+
 }  // namespace
 
 std::string xdmf_text(const std::string& h5, const std::vector<XdmfFrame>& frames) {
@@ -35,8 +51,13 @@ std::string xdmf_text(const std::string& h5, const std::vector<XdmfFrame>& frame
       << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   for (const XdmfFrame& f : frames) {
     const std::string g = f.group.empty() || f.group.back() != '/' ? f.group + "/" : f.group;
-    out << "      <Grid Name=\"" << g << "\" GridType=\"Uniform\">\n"
-        << "        <Time Value=\"" << f.time << "\"/>\n"
+    const bool walls = !f.walls.triangles.empty();
+    if (walls)
+      out << "      <Grid Name=\"" << g << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+          << "        <Time Value=\"" << f.time << "\"/>\n";
+    out << "      <Grid Name=\"" << (walls ? std::string("particles") : g) << "\" GridType=\"Uniform\">\n";
+    if (!walls) out << "        <Time Value=\"" << f.time << "\"/>\n";
+    out
         << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << f.particles << "\"/>\n"
         << "        <Geometry GeometryType=\"XYZ\">\n";
     data_item(out, h5, g + "position", f.particles, 3, "Float", 8);
@@ -45,6 +66,10 @@ std::string xdmf_text(const std::string& h5, const std::vector<XdmfFrame>& frame
     attribute(out, "velocity_m_s", "Vector", h5, g + "velocity", f.particles, 3, "Float", 8);
     attribute(out, "id", "Scalar", h5, g + "id", f.particles, 1, "Int", 8);
     out << "      </Grid>\n";
+    if (walls) {
+      wall_grid(out, f.walls);
+      out << "      </Grid>\n";
+    }
   }
   out << "    </Grid>\n  </Domain>\n</Xdmf>\n";
   return out.str();

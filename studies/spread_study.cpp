@@ -105,20 +105,29 @@ class SnapshotRecorder {
 
 // The final state, the snapshots and the case's parameters (io/snapshot_file.hpp).
 void write_case_h5(const std::string& path, const io::ParticleState& final_state,
-                   const std::vector<io::StateSnapshot>& snapshots, const SpreadCase& c, double interval) {
+                   const std::vector<io::StateSnapshot>& snapshots, const SpreadCase& c, double interval,
+                   const Simulation& sim, const SpreadingLayout& layout) {
   io::ResultAttributes attributes;
   attributes.strings = {{"case", c.name}};
   attributes.numbers = {{"blade_speed_m_s", c.blade_speed}, {"layer_gap_m", c.layer_gap}};
   io::write_state_with_snapshots(path, final_state, snapshots, interval, attributes);
-  // result.xmf beside it: ParaView opens the snapshots and the final state as one time series.
+  // result.xmf beside it: ParaView opens the snapshots and the final state as one time series,
+  // with the walls (the blade where it was at each snapshot).
   std::vector<io::XdmfFrame> frames;
   char group[48];
+  std::vector<Vec3> offsets(sim.walls().size(), Vec3::Zero());
   for (std::size_t k = 0; k < snapshots.size(); ++k) {
     std::snprintf(group, sizeof group, "/snapshots/%06zu", k);
-    frames.push_back({snapshots[k].time, snapshots[k].state.size(), group});
+    for (const auto& [key, value] : snapshots[k].numbers)
+      if (key == "blade_front_x_m") offsets[layout.blade] = Vec3(value - layout.blade_front_start, 0.0, 0.0);
+    frames.push_back({snapshots[k].time, snapshots[k].state.size(), group,
+                      io::wall_mesh(sim.walls(), offsets, sim.settings().domain)});
   }
-  if (frames.empty() || final_state.time_s > frames.back().time)
-    frames.push_back({final_state.time_s, final_state.size(), "/particles"});
+  if (frames.empty() || final_state.time_s > frames.back().time) {
+    for (std::size_t w = 0; w < offsets.size(); ++w) offsets[w] = sim.wall_offset(w);
+    frames.push_back({final_state.time_s, final_state.size(), "/particles",
+                      io::wall_mesh(sim.walls(), offsets, sim.settings().domain)});
+  }
   const fs::path h5(path);
   io::write_xdmf((h5.parent_path() / (h5.stem().string() + ".xmf")).string(), h5.filename().string(), frames);
 }
@@ -563,7 +572,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     fs::create_directories(case_dir);
     io::ParticleState final_state = io::capture_state(sim, cfg.resolved_yaml, {c.seed});
     write_case_h5((fs::path(case_dir) / "result.h5").string(), final_state, snaps.snapshots(), c,
-                  cfg.snapshot_interval);
+                  cfg.snapshot_interval, sim, layout);
     const double wall = seconds_since(case_start);
     result["wall_time_s"] = wall;
     result["particle_steps_per_s"] = wall > 0.0 ? total_particle_steps / wall : 0.0;

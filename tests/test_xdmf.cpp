@@ -58,8 +58,25 @@ TEST(Xdmf, EveryReferencedDatasetExistsWithTheStatedDimensions) {
   snaps[1].time = 0.002;
   snaps[1].state = state_of(4, 0.002);  // a particle left
   pb::io::write_state_with_snapshots(h5, state_of(3, 0.003), snaps, 0.001, {});
+  // Walls on the last frame: a box (12 triangles) moved by its offset and a plane (2).
+  pb::Wall box;
+  box.shape = pb::WallShape::box;
+  box.box_min = pb::Vec3(0, 0, 0);
+  box.box_max = pb::Vec3(1e-4, 1e-4, 1e-4);
+  pb::Wall floor;  // z = 0, normal +z
+  pb::Domain domain;
+  domain.max = pb::Vec3(1e-3, 1e-3, 1e-3);
+  const pb::io::TriangleMesh walls = pb::io::wall_mesh({box, floor}, {pb::Vec3(5e-4, 0, 0)}, domain);
+  ASSERT_EQ(walls.triangles.size(), 14u);
+  double box_x_min = 1.0;
+  for (std::size_t t = 0; t < 12; ++t)
+    for (auto v : walls.triangles[t]) box_x_min = std::min(box_x_min, walls.vertices[v].x());
+  EXPECT_DOUBLE_EQ(box_x_min, 5e-4);  // displaced by its offset
+  for (std::size_t t = 12; t < 14; ++t)
+    for (auto v : walls.triangles[t]) EXPECT_EQ(walls.vertices[v].z(), 0.0);
   pb::io::write_xdmf((dir / "result.xmf").string(), "result.h5",
-                     {{0.001, 5, "/snapshots/000000"}, {0.002, 4, "/snapshots/000001"}, {0.003, 3, "/particles"}});
+                     {{0.001, 5, "/snapshots/000000", {}}, {0.002, 4, "/snapshots/000001", {}},
+                      {0.003, 3, "/particles", walls}});
   std::stringstream text;
   text << std::ifstream(dir / "result.xmf").rdbuf();
   const std::string xml = text.str();
@@ -77,12 +94,15 @@ TEST(Xdmf, EveryReferencedDatasetExistsWithTheStatedDimensions) {
       EXPECT_EQ(dims.size(), 1u) << (*it)[3];
     }
   }
-  EXPECT_EQ(items, 3u * 4u);  // position, diameter, velocity, id per frame
+  EXPECT_EQ(items, 3u * 4u);  // position, diameter, velocity, id per frame (walls are inline)
   const std::regex time(R"re(<Time Value="([^"]+)"/>)re");
   std::vector<double> times;
   for (auto it = std::sregex_iterator(xml.begin(), xml.end(), time); it != std::sregex_iterator(); ++it)
     times.push_back(std::stod((*it)[1]));
   EXPECT_EQ(times, (std::vector<double>{0.001, 0.002, 0.003}));
+  EXPECT_NE(xml.find(R"(<Topology TopologyType="Triangle" NumberOfElements="14">)"), std::string::npos);
+  EXPECT_NE(xml.find(R"(<DataItem Dimensions="12 3" NumberType="Float" Precision="8" Format="XML">)"),
+            std::string::npos);  // 8 box corners + 4 plane corners, inline
   fs::remove_all(dir);
 }
 
