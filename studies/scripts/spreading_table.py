@@ -1,0 +1,81 @@
+#!/usr/bin/env python3
+"""Markdown tables of a spreading study from its per-case results (DIR/cases/*/result.json), so it
+works while a study is still running or when only some seeds are in. Per case: the steady dynamic
+angle, the reservoir's mass fraction and mean diameter before/after, the bed's thickness, density
+and mean diameter at its start and end, the slope of the mean diameter along the bed, wall time.
+Then per (speed, gap): means and standard deviations over the seeds found.
+
+    python3 studies/scripts/spreading_table.py DIR
+"""
+import glob
+import json
+import os
+import statistics
+import sys
+
+
+def fit_slope(x, y):
+    pts = [(a, b) for a, b in zip(x, y) if b > 0]
+    if len(pts) < 2:
+        return float("nan")
+    mx = sum(a for a, _ in pts) / len(pts)
+    my = sum(b for _, b in pts) / len(pts)
+    sxx = sum((a - mx) ** 2 for a, _ in pts)
+    return sum((a - mx) * (b - my) for a, b in pts) / sxx
+
+
+def case_row(r):
+    bed, res, heap = r["bed"], r["reservoir"], r["heap"]
+    t = [v * 1e6 for v in bed["layer_thickness_m"]]
+    rho = bed["relative_density"]
+    d = [v * 1e6 for v in bed["mean_diameter_m"]]
+    x_mm = [v * 1e3 for v in bed["x_centre_m"]]
+    return {
+        "case": r["case"], "speed": r["blade_speed_m_s"], "gap": r["layer_gap_m"], "seed": r["seed"],
+        "angle": heap.get("steady_angle_deg"),
+        "res_frac": res["mass_fraction"], "pocket_frac": res.get("pocket_mass_fraction"),
+        "d_before": res["mean_diameter_before_m"] * 1e6, "d_after": res["mean_diameter_after_m"] * 1e6,
+        "t_start": statistics.mean(t[:3]), "t_end": statistics.mean(t[-3:]),
+        "rho_start": statistics.mean(rho[:3]), "rho_end": statistics.mean(rho[-3:]), "rho_mid": statistics.mean(rho[3:12]),
+        "d_slope": fit_slope(x_mm, d), "bed_particles": bed["total_particles"],
+        "crushed": r.get("crushed", {}).get("count", 0), "wall": r["wall_time_s"],
+    }
+
+
+def fmt(v, f="%.1f"):
+    return "n/a" if v is None or v != v else f % v
+
+
+def main(out_dir):
+    rows = []
+    for path in sorted(glob.glob(os.path.join(out_dir, "cases", "*", "result.json"))):
+        with open(path) as fh:
+            rows.append(case_row(json.load(fh)))
+    print("| case | steady heap angle (deg) | reservoir mass left (of feedstock / of pocket) | reservoir D before -> after (um) "
+          "| bed thickness first/last 3 sub-regions (um) | rel. density first 3 / middle / last 3 | dD/dx along bed (um/mm) "
+          "| bed particles | crushed | wall (min) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for c in rows:
+        print(f"| {c['case']} | {fmt(c['angle'])} | {c['res_frac']*100:.1f} % / {fmt(c['pocket_frac'] and c['pocket_frac']*100)} % "
+              f"| {c['d_before']:.2f} -> {c['d_after']:.2f} | {c['t_start']:.0f} / {c['t_end']:.0f} "
+              f"| {c['rho_start']:.2f} / {c['rho_mid']:.2f} / {c['rho_end']:.2f} | {fmt(c['d_slope'], '%+.2f')} "
+              f"| {c['bed_particles']} | {c['crushed']} | {c['wall']/60:.1f} |")
+    groups = {}
+    for c in rows:
+        groups.setdefault((c["speed"], c["gap"]), []).append(c)
+    print()
+    print("| speed (mm/s) | gap (um) | seeds | steady heap angle (deg) | reservoir mass left (%) | reservoir D after (um) "
+          "| thickness first/last 3 (um) | dD/dx (um/mm) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (u, g), cs in sorted(groups.items()):
+        def ms(key, scale=1.0):
+            v = [c[key] * scale for c in cs if c[key] is not None and c[key] == c[key]]
+            if not v:
+                return "n/a"
+            return f"{statistics.mean(v):.2f} +- {statistics.stdev(v):.2f}" if len(v) > 1 else f"{v[0]:.2f}"
+        print(f"| {u*1e3:.0f} | {g*1e6:.0f} | {len(cs)} | {ms('angle')} | {ms('res_frac', 100)} | {ms('d_after')} "
+              f"| {ms('t_start')} / {ms('t_end')} | {ms('d_slope')} |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
