@@ -38,6 +38,7 @@ nlohmann::json make_summary(const ReposeOptions& o, const calibration::ReposeCon
   j["config_file"] = o.config;
   j["overrides"] = o.overrides;
   j["angle_deg"] = r.angle_deg;
+  j["angle_reading"] = c.setup.angle_reading == calibration::ReposeSetup::AngleReading::height ? "height" : "five_point";
   j["angle_per_direction_deg"] = nlohmann::json::array();
   for (double a : r.angle_per_direction_deg) j["angle_per_direction_deg"].push_back(number_or_null(a));
   j["angle_spread_deg"] = r.spread_deg;

@@ -208,6 +208,9 @@ AnglesFn make_experiment_angles(const CalibrateConfig& c) {
       set_material_parameter(sp, c.slip.wall_material_name, c.settings.parameters[j].name, x[j]);
     }
     const ReposeResult r = run_repose(rp, c.repose.setup, seed);
+    if (!r.angle_valid)  // a 0 would be fitted as if it were an angle
+      throw std::runtime_error("angle of repose not measurable (" + r.extraction.problem +
+                               "); enlarge the pile or read the height angle (extractor.angle: height)");
     const SlipResult s = run_slip(sp, c.slip.setup, seed);
     return {r.angle_deg, s.angle_deg};
   };

@@ -156,7 +156,16 @@ ReposeConfig parse_repose_config(const io::YamlDocument& doc) {
   if (root.has("extractor")) {
     const MapReader m = root.map("extractor");
     m.allow_only({"directions", "first_direction_deg", "strip_half_width", "sector_half_angle_deg", "points",
-                  "band_low", "band_high", "resolution", "point_window", "min_height_diameters"});
+                  "band_low", "band_high", "resolution", "point_window", "min_height_diameters", "angle"});
+    if (m.has("angle")) {
+      const std::string reading = m.string("angle");
+      if (reading == "five_point")
+        s.angle_reading = ReposeSetup::AngleReading::five_point;
+      else if (reading == "height")
+        s.angle_reading = ReposeSetup::AngleReading::height;
+      else
+        throw m.error("angle", "one of five_point, height", reading);
+    }
     ReposeExtractorOptions& e = s.extractor;
     e.directions = static_cast<int>(m.has("directions") ? m.integer("directions", 1, 360) : e.directions);
     e.first_direction_deg = m.number_or("first_direction_deg", e.first_direction_deg);

@@ -146,7 +146,12 @@ ReposeResult run_repose(const PowderSpec& powder, const ReposeSetup& setup, std:
   for (const auto& d : out.extraction.directions) out.angle_per_direction_deg.push_back(d.valid ? d.angle_deg : std::nan(""));
   out.apex_height = out.extraction.apex_height;
   out.height_angle_deg = std::atan(out.apex_height / R) / degree;
-  if (!out.angle_valid) out.warnings.push_back("angle extraction: " + out.extraction.problem);
+  if (setup.angle_reading == ReposeSetup::AngleReading::height) {
+    out.angle_deg = out.height_angle_deg;
+    out.angle_valid = out.particles > 0;
+  } else if (!out.angle_valid) {
+    out.warnings.push_back("angle extraction: " + out.extraction.problem);
+  }
   if (!out.settled) out.warnings.push_back("the pile did not come to rest within settle.max_time");
   const double cap = setup.cloud.particle_count > 0 ? 90.0 : setup.cloud.angle_deg;
   if (out.angle_valid && out.angle_deg > cap - 5.0)

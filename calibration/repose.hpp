@@ -53,6 +53,10 @@ struct ReposeCloud {
 
 struct ReposeSetup {
   double base_diameter = 0.8e-3;  // m, the disk
+  // Which reading is `angle_deg`: the five-point fit (paper section 3, Figure 2; default) or the
+  // height angle atan(H / R) of the lab's equation (9), which any pile has, also one too small or
+  // too flat for five points on its slope (the shrunken piles of a quick calibration).
+  enum class AngleReading { five_point, height } angle_reading = AngleReading::five_point;
   ReposeCloud cloud;
   SettleSpec settle;
   ReposeExtractorOptions extractor;  // axis and base height are set by the experiment

@@ -12,8 +12,10 @@ description: >-
 experiments:
   repose:
     file: repose.yaml            # relative to this file
+    # A 0.3 mm base is too small for five points on a low-friction pile's slope (it is two or
+    # three diameters high): the demo reads the height angle atan(H / R), the lab's eq. (9).
     set: [base.diameter=0.3e-3, settle.max_time=0.02, settle.rest_window=0.5e-3,
-          settle.rest_energy_per_particle=1.0e-15]
+          settle.rest_energy_per_particle=1.0e-15, extractor.angle=height]
   slip:
     file: slip.yaml
     set: [layer.thickness_diameters=2, layer.length_diameters=8, layer.width_diameters=8,
