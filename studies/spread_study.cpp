@@ -211,7 +211,8 @@ struct Crushed {
   std::int64_t id = 0;
   double diameter = 0.0, mass = 0.0, time = 0.0, blade_front = 0.0;
   Vec3 position = Vec3::Zero();
-  std::string wall;
+  std::string wall;              // the wall it overlaps most ("" if none)
+  std::int64_t partner_id = -1;  // the particle it was crushed against (-1: a wall)
 };
 
 // The wall a particle overlaps most (empty if none).
@@ -237,11 +238,25 @@ void run_with_crush(Simulation& sim, std::int64_t steps, const CrushSettings& cr
     try {
       sim.run(target - sim.step_count());
     } catch (const BlowUpError& e) {
-      if (!crush.remove || e.particle_b >= 0 || crushed.size() >= crush.max_particles) throw;
+      if (!crush.remove || crushed.size() >= crush.max_particles) throw;
+      // A wall overlap names one particle. A pair overlap this deep while the rigid blade moves is
+      // a particle pressed through a neighbour against the blade or a table (the far table's top
+      // under the blade's edge): the smaller of the two goes, as a wedged one against a wall does.
       Particles& P = sim.particles();
-      std::size_t i = 0;
-      while (i < P.size() && P.id[i] != e.particle_a) ++i;
+      auto index_of = [&P](std::int64_t id) {
+        std::size_t k = 0;
+        while (k < P.size() && P.id[k] != id) ++k;
+        return k;
+      };
+      std::size_t i = index_of(e.particle_a);
       if (i == P.size()) throw;
+      std::int64_t partner = -1;
+      if (e.particle_b >= 0) {
+        std::size_t j = index_of(e.particle_b);
+        if (j == P.size()) throw;
+        if (P.radius[j] < P.radius[i]) std::swap(i, j);
+        partner = P.id[j];
+      }
       Crushed c;
       c.id = P.id[i];
       c.diameter = 2.0 * P.radius[i];
@@ -250,6 +265,7 @@ void run_with_crush(Simulation& sim, std::int64_t steps, const CrushSettings& cr
       c.position = P.position[i];
       c.blade_front = blade_front;
       c.wall = deepest_wall(sim, P.position[i], P.radius[i]);
+      c.partner_id = partner;
       crushed.push_back(c);
       P.position[i].z() = sim.settings().domain.max.z() + 1.0;  // outside: removed at the rebuild
       P.velocity[i].setZero();
@@ -525,7 +541,8 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
                               {"time_s", k.time},
                               {"position_m", {k.position.x(), k.position.y(), k.position.z()}},
                               {"blade_front_x_m", k.blade_front},
-                              {"wall", k.wall}});
+                              {"wall", k.wall},
+                              {"partner_id", k.partner_id}});
     }
     result["crushed"] = {{"count", crushed.size()}, {"mass_kg", crushed_mass}, {"particles", crushed_json}};
     json fill_json = fill_stats.to_json();
