@@ -12,6 +12,7 @@
 
 #include "apps/commands.hpp"
 #include "io/hdf5_writer.hpp"
+#include "io/snapshot_file.hpp"
 #include "io/json_writer.hpp"
 #include "io/scene.hpp"
 #include "io/version.hpp"
@@ -52,19 +53,21 @@ void print_progress(const Simulation& sim, double duration, double particle_step
 }
 
 // Steps the simulation in chunks, reporting progress to stderr every few seconds.
-RunStats run_steps(Simulation& sim, const io::SceneConfig& scene, bool quiet) {
+RunStats run_steps(Simulation& sim, const io::SceneConfig& scene, bool quiet, io::SnapshotRecorder& snaps) {
   constexpr double report_every_s = 5.0;
   constexpr std::int64_t chunk = 100;
   RunStats stats;
   stats.steps = scene.step_count();
   const Clock::time_point start = Clock::now();
   double next_report = report_every_s;
+  snaps.offer(sim, "run");
   for (std::int64_t done = 0; done < stats.steps;) {
     const std::int64_t n = std::min(chunk, stats.steps - done);
     const double particles = static_cast<double>(sim.particles().size());
     sim.run(n);
     done += n;
     stats.particle_steps += particles * static_cast<double>(n);
+    snaps.offer(sim, "run");
     const double wall = seconds_since(start);
     if (!quiet && wall >= next_report) {
       print_progress(sim, scene.duration, stats.particle_steps, wall);
@@ -111,6 +114,7 @@ nlohmann::json make_summary(const RunOptions& opts, const io::SceneConfig& scene
   j["powderbed_version"] = version();
   j["git_revision"] = git_revision();
   j["state_file"] = "final.h5";
+  j["xdmf_file"] = "final.xmf";
   j["config"] = scene.resolved_yaml;
   return j;
 }
@@ -142,9 +146,6 @@ void check_output_dir(const RunOptions& opts) {
 void print_warnings(const io::SceneConfig& scene) {
   if (!scene.timestep.warning.empty())
     std::fprintf(stderr, "powderbed: warning: %s\n", scene.timestep.warning.c_str());
-  if (scene.output.snapshot_interval > 0.0)
-    std::fprintf(stderr, "powderbed: warning: output.snapshot_interval_s is not implemented yet; "
-                         "only the final state is written\n");
 }
 
 void run_scene(const RunOptions& opts) {
@@ -159,14 +160,16 @@ void run_scene(const RunOptions& opts) {
   const double setup_wall_time = seconds_since(setup_start);
 
   fs::create_directories(opts.out);
-  RunStats stats = run_steps(*sim, scene, opts.quiet);
+  io::SnapshotRecorder snaps(scene.output.snapshot_interval);
+  RunStats stats = run_steps(*sim, scene, opts.quiet, snaps);
   stats.initial_particles = initial_particles;
   stats.setup_wall_time_s = setup_wall_time;
   stats.threads = omp_get_max_threads();
 
   const fs::path out(opts.out);
-  io::write_particle_state((out / "final.h5").string(),
-                           io::capture_state(*sim, scene.resolved_yaml, scene.seeds()));
+  // final.h5 (with /snapshots when output.snapshot_interval_s is set) and final.xmf for ParaView.
+  io::write_result_files((out / "final.h5").string(), *sim,
+                         io::capture_state(*sim, scene.resolved_yaml, scene.seeds()), snaps, {});
   const nlohmann::json summary = make_summary(opts, scene, *sim, stats);
   io::write_json_file((out / "summary.json").string(), summary);
   print_report(summary, out);

@@ -2,11 +2,13 @@
 
 #include <hdf5.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <system_error>
 
 #include "io/hdf5_handle.hpp"
+#include "io/xdmf.hpp"
 
 namespace fs = std::filesystem;
 
@@ -52,6 +54,22 @@ void h5_string(hid_t object, const char* name, const std::string& text) {
 
 }  // namespace
 
+void SnapshotRecorder::offer(const Simulation& sim, const std::string& stage,
+                             std::vector<std::pair<std::string, double>> numbers) {
+  if (!(interval_ > 0.0)) return;
+  const double t = sim.time();
+  if (t + 0.5 * sim.timestep() < next_) return;
+  StateSnapshot s;
+  s.time = t;
+  s.step = sim.step_count();
+  s.stage = stage;
+  s.numbers = std::move(numbers);
+  for (std::size_t w = 0; w < sim.walls().size(); ++w) s.wall_offsets.push_back(sim.wall_offset(w));
+  s.state = capture_state(sim, "", {});
+  snapshots_.push_back(std::move(s));
+  next_ = (std::floor(t / interval_ + 1e-9) + 1.0) * interval_;
+}
+
 void write_state_with_snapshots(const std::string& path, const ParticleState& final_state,
                                 const std::vector<StateSnapshot>& snapshots, double interval_s,
                                 const ResultAttributes& attributes) {
@@ -89,6 +107,27 @@ void write_state_with_snapshots(const std::string& path, const ParticleState& fi
     fs::remove(partial, ignored);
     throw;
   }
+}
+
+void write_result_files(const std::string& path, const Simulation& sim, const ParticleState& final_state,
+                        const SnapshotRecorder& recorder, const ResultAttributes& attributes) {
+  const auto& snapshots = recorder.snapshots();
+  write_state_with_snapshots(path, final_state, snapshots, recorder.interval(), attributes);
+  std::vector<XdmfFrame> frames;
+  char group[48];
+  for (std::size_t k = 0; k < snapshots.size(); ++k) {
+    std::snprintf(group, sizeof group, "/snapshots/%06zu", k);
+    frames.push_back({snapshots[k].time, snapshots[k].state.size(), group,
+                      wall_mesh(sim.walls(), snapshots[k].wall_offsets, sim.settings().domain)});
+  }
+  if (frames.empty() || final_state.time_s > frames.back().time) {
+    std::vector<Vec3> offsets;
+    for (std::size_t w = 0; w < sim.walls().size(); ++w) offsets.push_back(sim.wall_offset(w));
+    frames.push_back({final_state.time_s, final_state.size(), "/particles",
+                      wall_mesh(sim.walls(), offsets, sim.settings().domain)});
+  }
+  const fs::path h5(path);
+  write_xdmf((h5.parent_path() / (h5.stem().string() + ".xmf")).string(), h5.filename().string(), frames);
 }
 
 }  // namespace pb::io

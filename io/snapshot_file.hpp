@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/simulation.hpp"
 #include "io/hdf5_writer.hpp"
 
 namespace pb::io {
@@ -19,7 +20,24 @@ struct StateSnapshot {
   std::int64_t step = 0;
   std::string stage;
   std::vector<std::pair<std::string, double>> numbers;  // extra attributes, SI
-  ParticleState state;  // config and seeds are not written per snapshot
+  std::vector<Vec3> wall_offsets;  // each wall's motion so far (for the XDMF wall surfaces)
+  ParticleState state;             // config and seeds are not written per snapshot
+};
+
+// Takes a snapshot whenever the simulated time has reached the next multiple of `interval`
+// (interval <= 0: never). Call offer() between chunks of steps.
+class SnapshotRecorder {
+ public:
+  explicit SnapshotRecorder(double interval) : interval_(interval) {}
+  void offer(const Simulation& sim, const std::string& stage,
+             std::vector<std::pair<std::string, double>> numbers = {});
+  double interval() const { return interval_; }
+  const std::vector<StateSnapshot>& snapshots() const { return snapshots_; }
+
+ private:
+  double interval_;
+  double next_ = 0.0;
+  std::vector<StateSnapshot> snapshots_;
 };
 
 struct ResultAttributes {
@@ -32,5 +50,10 @@ struct ResultAttributes {
 void write_state_with_snapshots(const std::string& path, const ParticleState& final_state,
                                 const std::vector<StateSnapshot>& snapshots, double interval_s,
                                 const ResultAttributes& attributes);
+
+// The above, then PATH with .xmf for .h5 beside it (io/xdmf.hpp): every snapshot and the final
+// state of `sim` as one time series, with the walls where they were.
+void write_result_files(const std::string& path, const Simulation& sim, const ParticleState& final_state,
+                        const SnapshotRecorder& recorder, const ResultAttributes& attributes);
 
 }  // namespace pb::io

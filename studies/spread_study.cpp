@@ -20,7 +20,6 @@
 #include "core/simulation.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/snapshot_file.hpp"
-#include "io/xdmf.hpp"
 #include "io/json_writer.hpp"
 #include "io/version.hpp"
 #include "studies/bed_analysis.hpp"
@@ -77,59 +76,18 @@ Arrays arrays_of(const Simulation& sim) {
   return {P.position, P.radius, P.mass, P.id};
 }
 
-// ---------------------------------------------------------------- snapshots
+// ---------------------------------------------------------------- result files
 
-class SnapshotRecorder {
- public:
-  explicit SnapshotRecorder(double interval) : interval_(interval) {}
-  void offer(const Simulation& sim, const std::string& stage, double blade_front) {
-    if (!(interval_ > 0.0)) return;
-    const double t = sim.time();
-    if (t + 0.5 * sim.timestep() < next_) return;
-    io::StateSnapshot s;
-    s.time = t;
-    s.step = sim.step_count();
-    s.stage = stage;
-    s.numbers = {{"blade_front_x_m", blade_front}};
-    s.state = io::capture_state(sim, "", {});
-    snapshots_.push_back(std::move(s));
-    next_ = (std::floor(t / interval_ + 1e-9) + 1.0) * interval_;
-  }
-  const std::vector<io::StateSnapshot>& snapshots() const { return snapshots_; }
+using io::SnapshotRecorder;
 
- private:
-  double interval_;
-  double next_ = 0.0;
-  std::vector<io::StateSnapshot> snapshots_;
-};
-
-// The final state, the snapshots and the case's parameters (io/snapshot_file.hpp).
-void write_case_h5(const std::string& path, const io::ParticleState& final_state,
-                   const std::vector<io::StateSnapshot>& snapshots, const SpreadCase& c, double interval,
-                   const Simulation& sim, const SpreadingLayout& layout) {
+// The final state, the snapshots and the case's parameters (io/snapshot_file.hpp), and the XDMF
+// description beside them.
+void write_case_h5(const std::string& path, const Simulation& sim, const io::ParticleState& final_state,
+                   const SnapshotRecorder& snaps, const SpreadCase& c) {
   io::ResultAttributes attributes;
   attributes.strings = {{"case", c.name}};
   attributes.numbers = {{"blade_speed_m_s", c.blade_speed}, {"layer_gap_m", c.layer_gap}};
-  io::write_state_with_snapshots(path, final_state, snapshots, interval, attributes);
-  // result.xmf beside it: ParaView opens the snapshots and the final state as one time series,
-  // with the walls (the blade where it was at each snapshot).
-  std::vector<io::XdmfFrame> frames;
-  char group[48];
-  std::vector<Vec3> offsets(sim.walls().size(), Vec3::Zero());
-  for (std::size_t k = 0; k < snapshots.size(); ++k) {
-    std::snprintf(group, sizeof group, "/snapshots/%06zu", k);
-    for (const auto& [key, value] : snapshots[k].numbers)
-      if (key == "blade_front_x_m") offsets[layout.blade] = Vec3(value - layout.blade_front_start, 0.0, 0.0);
-    frames.push_back({snapshots[k].time, snapshots[k].state.size(), group,
-                      io::wall_mesh(sim.walls(), offsets, sim.settings().domain)});
-  }
-  if (frames.empty() || final_state.time_s > frames.back().time) {
-    for (std::size_t w = 0; w < offsets.size(); ++w) offsets[w] = sim.wall_offset(w);
-    frames.push_back({final_state.time_s, final_state.size(), "/particles",
-                      io::wall_mesh(sim.walls(), offsets, sim.settings().domain)});
-  }
-  const fs::path h5(path);
-  io::write_xdmf((h5.parent_path() / (h5.stem().string() + ".xmf")).string(), h5.filename().string(), frames);
+  io::write_result_files(path, sim, final_state, snaps, attributes);
 }
 
 // ---------------------------------------------------------------- stages
@@ -196,7 +154,7 @@ StageStats settle_stage(Simulation& sim, const RestCriterion& rest, const char* 
       settle(sim, rest.energy_per_particle, rest.window, rest.max_time, [&](const SettleResult& s) {
         clock.advanced(sim.step_count() - last_step, sim.particles().size());
         last_step = sim.step_count();
-        snaps.offer(sim, stage, blade_front);
+        snaps.offer(sim, stage, {{"blade_front_x_m", blade_front}});
         if (clock.report_due())
           log_line(o,
                    format("%s: %s t = %.4g s (%.0f %% of at most %.3g s), "
@@ -405,7 +363,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     };
     StageClock clock(sim, o);
     sample_heap();
-    snaps.offer(sim, "spread", blade_front());
+    snaps.offer(sim, "spread", {{"blade_front_x_m", blade_front()}});
     for (std::int64_t done = 0; done < spread_steps;) {
       const std::int64_t to_sample = sample_every - done % sample_every;
       const std::int64_t n = std::min({spread_steps - done, to_sample, std::int64_t{2000}});
@@ -414,7 +372,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       done += n;
       clock.advanced(n, particles);
       if (done % sample_every == 0 || done == spread_steps) sample_heap();
-      snaps.offer(sim, "spread", blade_front());
+      snaps.offer(sim, "spread", {{"blade_front_x_m", blade_front()}});
       if (clock.report_due())
         log_line(o, format("%s: spread t = %.4g s of %.4g s (%.0f %%), blade at x = %.4g m, "
                            "%.3g particle-steps/s",
@@ -588,8 +546,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     // ---- write: the state file first, the JSON (the mark of a finished case) last
     fs::create_directories(case_dir);
     io::ParticleState final_state = io::capture_state(sim, cfg.resolved_yaml, {c.seed});
-    write_case_h5((fs::path(case_dir) / "result.h5").string(), final_state, snaps.snapshots(), c,
-                  cfg.snapshot_interval, sim, layout);
+    write_case_h5((fs::path(case_dir) / "result.h5").string(), sim, final_state, snaps, c);
     const double wall = seconds_since(case_start);
     result["wall_time_s"] = wall;
     result["particle_steps_per_s"] = wall > 0.0 ? total_particle_steps / wall : 0.0;

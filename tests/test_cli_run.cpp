@@ -1,6 +1,7 @@
 // `powderbed run` end to end: the real binary on a tiny scene, on broken scenes (exit 2, one line
 // on stderr, nothing written) and on a blow-up (exit 1); and the state file round trip.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -142,6 +143,49 @@ TEST_F(cli_run, TinySceneWritesStateAndSummary) {
   const auto again = pb::io::parse_scene(pb::io::parse_yaml_text(state.config, "stored config"));
   EXPECT_EQ(again.insertions.at(0).count, 20u);
   EXPECT_DOUBLE_EQ(again.settings.timestep, dt);
+}
+
+// output.snapshot_interval_s: /snapshots/NNNNNN in final.h5 at each multiple of the interval (taken
+// at the first check after it; checks come every 100 steps), and final.xmf for ParaView.
+TEST_F(cli_run, SnapshotsAtTheIntervalAndAnXdmfFile) {
+  const std::string scene = write("tiny.yaml", std::string(tiny_scene) + "output: {snapshot_interval_s: 5.0e-5}\n");
+  const fs::path out = dir_ / "results";
+  ASSERT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet --threads 1"),
+            0)
+      << err_;
+  EXPECT_TRUE(fs::exists(out / "final.xmf"));
+  const nlohmann::json s = pb::io::read_json_file((out / "summary.json").string());
+  const double dt = s["timestep_s"].get<double>(), interval = 5e-5;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen((out / "final.h5").string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  int found = 0;
+  for (int k = 0; k < 10; ++k) {
+    char name[40];
+    std::snprintf(name, sizeof name, "/snapshots/%06d", k);
+    if (H5Lexists(file, "/snapshots", H5P_DEFAULT) <= 0 || H5Lexists(file, name, H5P_DEFAULT) <= 0) break;
+    ++found;
+    const hid_t group = H5Gopen2(file, name, H5P_DEFAULT);
+    double t = -1.0;
+    const hid_t attr = H5Aopen(group, "time_s", H5P_DEFAULT);
+    H5Aread(attr, H5T_NATIVE_DOUBLE, &t);
+    H5Aclose(attr);
+    EXPECT_GE(t, k * interval - 0.5 * dt) << name;
+    EXPECT_LE(t, k * interval + 100.5 * dt) << name;
+    const hid_t set = H5Dopen2(group, "position", H5P_DEFAULT);
+    const hid_t space = H5Dget_space(set);
+    hsize_t dims[2] = {0, 0};
+    H5Sget_simple_extent_dims(space, dims, nullptr);
+    EXPECT_EQ(dims[0], 20u);
+    EXPECT_EQ(dims[1], 3u);
+    H5Sclose(space);
+    H5Dclose(set);
+    H5Gclose(group);
+  }
+  H5Fclose(file);
+  // t = 0, 5e-5, 1e-4, 1.5e-4 for a 2e-4 s run (2e-4 itself only if a check lands on it).
+  EXPECT_GE(found, 4);
+  EXPECT_LE(found, 5);
 }
 
 TEST_F(cli_run, OverridesReachTheRun) {
