@@ -67,6 +67,7 @@ nlohmann::json make_summary(const SlipOptions& o, const calibration::SlipConfig&
   j["powderbed_version"] = version();
   j["git_revision"] = git_revision();
   j["state_file"] = "final.h5";
+  j["settled_state_file"] = "settled.h5";
   j["config"] = c.resolved_yaml;
   return j;
 }
@@ -95,6 +96,9 @@ void run(const SlipOptions& o) {
   fs::create_directories(o.out);
   const fs::path out(o.out);
   io::write_particle_state((out / "final.h5").string(), io::capture_state(*r.final_state, c.resolved_yaml, {c.seed}));
+  // The settled layer before any tilt: every trial starts from it (and a cross-check with
+  // another code can start from it too: bench/liggghts/slip/).
+  io::write_particle_state((out / "settled.h5").string(), io::capture_state(*r.settled_state, c.resolved_yaml, {c.seed}));
   io::write_json_file((out / "summary.json").string(), make_summary(o, c, r));
   std::printf("powderbed slip: %s\n", o.config.c_str());
   if (c.setup.method == calibration::SlipSetup::Method::bisection)

@@ -252,3 +252,97 @@ TEST(CdtRolling, DeceleratesAtFiveSeventhsMuRGAndStopsAtPredictedDistance) {
 }
 
 }  // namespace
+
+namespace {
+
+// ---------------------------------------------------------------- cohesion + CDT on a slope
+
+// A cohesive sphere at rest on a plane tilted by theta (gravity tilted instead). Normal balance:
+// the elastic force F_el = 4/3 Y* sqrt(R) d^1.5 carries the weight's normal part and the
+// cohesion, F_el = m g cos(theta) + k A(d), A = pi (2 R d - d^2). Tangentially the static friction
+// f = m g sin(theta) holds the centre; its torque f R about the centre must be balanced by the
+// CDT torque mu_r F_el R (CDT uses the elastic force, which includes what balances cohesion).
+// So the sphere rolls once  m g sin(theta) > mu_r F_el(theta),  and above that angle it rolls
+// without slip at  a = 5/7 (g sin(theta) - mu_r F_el / m)  (as in the flat-plane test above).
+// With the paper's k 9e4 J/m3 cohesion is 2-3 m g, so a 21 um sphere holds to 37.6 deg and a
+// 42 um one to 27.0 deg, far above atan(mu_r) = 8.5 deg: this is what lifts a layer's slipping
+// angle (docs/virtual-experiments.md).
+struct SlopeTheory {
+  double onset = 0.0;  // rad
+  std::function<double(double)> elastic_force;  // F_el(theta), N
+};
+
+SlopeTheory slope_theory(double R, double mass, double ystar, double k, double mu_r, double g) {
+  SlopeTheory s;
+  s.elastic_force = [=](double theta) {
+    auto balance = [&](double d) {
+      return pbtest::hertz_force(ystar, R, d) - mass * g * std::cos(theta) - k * pi * (2 * R * d - d * d);
+    };
+    return pbtest::hertz_force(ystar, R, bisect(balance, 1e-16, 0.1 * R));
+  };
+  s.onset = bisect([&](double th) { return mass * g * std::sin(th) - mu_r * s.elastic_force(th); }, 0.0,
+                   0.5 * pi - 1e-9);
+  return s;
+}
+
+// Holds the sphere at `theta` for `duration`; returns the down-slope displacement and the
+// acceleration from a line through v(t) over the second half.
+struct SlopeRun {
+  double displacement = 0.0, acceleration = 0.0;
+};
+
+SlopeRun hold_on_slope(const pb::Material& m, double R, double theta, double overlap, double duration) {
+  const double g = 9.81;
+  pb::SimulationSettings s;
+  s.domain.min = Vec3(-2e-4, -1e-4, -1e-4);
+  s.domain.max = Vec3(2e-4, 1e-4, 1e-4);
+  s.gravity.initial = g * Vec3(-std::sin(theta), 0.0, -std::cos(theta));  // down-slope is -x
+  s.timestep = 4e-8;  // the paper's
+  pb::Simulation sim({m}, {floor_plane(0)}, s);
+  sim.add_particle(Vec3(0, 0, R - overlap), 2 * R, 0);
+  const long steps = std::lround(duration / s.timestep);
+  double st = 0, sv = 0, stt = 0, stv = 0, n = 0;
+  for (long k = 0; k < steps; ++k) {
+    sim.step();
+    if (k < steps / 2) continue;
+    const double t = sim.time(), v = -sim.particles().velocity[0].x();
+    st += t; sv += v; stt += t * t; stv += t * v; n += 1;
+  }
+  return {-sim.particles().position[0].x(), (n * stv - st * sv) / (n * stt - st * st)};
+}
+
+void check_slope_onset(double R, double expected_onset_deg) {
+  omp_set_num_threads(1);
+  pb::Material m = pbtest::paper_material();  // mu_s 0.7, mu_r 0.15
+  m.cohesion_energy_density = 9e4;
+  m.cohesion_model = pb::CohesionModel::sjkr;
+  const double g = 9.81, mu_r = 0.15, mass = pbtest::sphere_mass(R, m.density);
+  const double ystar = pbtest::hand_ystar(0.2e9, 0.3, 0.2e9, 0.3);
+  const SlopeTheory th = slope_theory(R, mass, ystar, m.cohesion_energy_density, mu_r, g);
+  const double deg = pi / 180.0;
+  pbtest::report("cohesive sphere rolling onset on a slope [deg], R " + std::to_string(R), th.onset / deg,
+                 expected_onset_deg, "sin th = mu_r F_el(th) / (m g)");
+  // The theory itself, against the numbers quoted above (solved independently in Python).
+  EXPECT_NEAR(th.onset / deg, expected_onset_deg, 0.1);
+  auto overlap_at = [&](double theta) {
+    const double f = th.elastic_force(theta);
+    return std::pow(f / (4.0 / 3.0 * ystar * std::sqrt(R)), 2.0 / 3.0);
+  };
+  // 2 deg below the onset it holds: the centre moves less than 1 % of R in 5 ms (CDT chatter and
+  // the tangential spring's give only); a sphere rolling at even 0.1 m/s2 would cover 12 % of R.
+  const double below = th.onset - 2 * deg;
+  const SlopeRun held = hold_on_slope(m, R, below, overlap_at(below), 5e-3);
+  EXPECT_LT(std::abs(held.displacement), 0.01 * R) << "rolled at " << below / deg << " deg";
+  // 3 deg above it rolls without slip at a = 5/7 (g sin th - mu_r F_el / m).
+  const double above = th.onset + 3 * deg;
+  const SlopeRun rolled = hold_on_slope(m, R, above, overlap_at(above), 5e-3);
+  const double a_theory = 5.0 / 7.0 * (g * std::sin(above) - mu_r * th.elastic_force(above) / mass);
+  pbtest::report("cohesive sphere rolling acceleration 3 deg above onset [m/s2]", rolled.acceleration, a_theory,
+                 "5/7 (g sin th - mu_r F_el / m)");
+  EXPECT_REL_NEAR(rolled.acceleration, a_theory, 0.05);
+}
+
+TEST(CdtRollingCohesion, Sphere21umOnSlopeRollsAboveTheoryOnset) { check_slope_onset(10.5e-6, 37.6); }
+TEST(CdtRollingCohesion, Sphere42umOnSlopeRollsAboveTheoryOnset) { check_slope_onset(21e-6, 27.0); }
+
+}  // namespace
