@@ -28,12 +28,13 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(NLopt REQUIRED)
 
-# Version and source revision, written into every result so it can be rerun.
-execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE POWDERBED_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT POWDERBED_GIT_REVISION)
-  set(POWDERBED_GIT_REVISION "unknown")
-endif()
+# Version and source revision, written into every result so it can be rerun. The revision is
+# looked up at every build (cmake/git_revision.cmake), not frozen at configure time.
+add_custom_target(git_revision ALL
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/git_revision.h
+          -P ${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/git_revision.h
+  COMMENT "Source revision")
 
 add_subdirectory(core)
 add_subdirectory(io)

@@ -6,6 +6,10 @@ add_library(powderbed_io
 target_include_directories(powderbed_io PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(powderbed_io PUBLIC powderbed_core yaml-cpp nlohmann_json::nlohmann_json
                       PRIVATE HDF5::HDF5)
-# Only version.cpp sees the revision, so a new commit recompiles one file.
-set_source_files_properties(version.cpp PROPERTIES COMPILE_DEFINITIONS
-  "POWDERBED_VERSION_STRING=\"${PROJECT_VERSION}\";POWDERBED_GIT_REVISION_STRING=\"${POWDERBED_GIT_REVISION}\"")
+# Only version.cpp sees the revision (generated/git_revision.h, rewritten at every build when it
+# changes), so a new commit recompiles one file.
+add_dependencies(powderbed_io git_revision)
+target_include_directories(powderbed_io PRIVATE ${CMAKE_BINARY_DIR}/generated)
+set_source_files_properties(version.cpp PROPERTIES
+  COMPILE_DEFINITIONS "POWDERBED_VERSION_STRING=\"${PROJECT_VERSION}\""
+  OBJECT_DEPENDS ${CMAKE_BINARY_DIR}/generated/git_revision.h)

@@ -1,5 +1,7 @@
 #include "io/version.hpp"
 
+#include "git_revision.h"  // generated at build time: POWDERBED_GIT_REVISION_STRING
+
 #ifndef POWDERBED_VERSION_STRING
 #define POWDERBED_VERSION_STRING "unknown"
 #endif

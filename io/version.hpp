@@ -3,6 +3,6 @@
 namespace pb {
 
 const char* version();       // PROJECT_VERSION, e.g. "0.1.0"
-const char* git_revision();  // short git hash at configure time, "unknown" outside a checkout
+const char* git_revision();  // short git hash at build time, "-dirty" if tracked files were edited, "unknown" outside a checkout
 
 }  // namespace pb

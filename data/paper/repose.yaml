@@ -1,15 +1,16 @@
 # PowderBed paper preset: angle of repose by the cloud method (paper section 3) with the paper's
-# calibrated powder on a 1.0 mm base (40 mean diameters, about 3700 particles).
+# calibrated powder on a 0.6 mm base (24 mean diameters; about 2050 particles in the cloud, 1300 stay
+# on the base). About 5 min on one core.
 #
 #   powderbed repose data/paper/repose.yaml --out results/repose-paper [--set seed=2]
 #
-# Base size: PROVISIONAL. On the quick 0.4 mm base a cohesionless mu_s 0.8 pile reads 26 deg and a
-# mu_s 0.2 pile is too low for a five-point slope, so the pile must be larger; the convergence
-# study that fixes the size (angle against base diameter, particle count, rest threshold, seed;
-# docs/virtual-experiments.md) has not been run yet (issue 4).
+# Size chosen by the convergence study in docs/virtual-experiments.md
+# (calibration/scripts/convergence_study.py): at the paper's set this preset reads 28.6 +- 0.4 deg
+# over seeds 1-3 (target 28.7); the base diameter, the cloud's shape and the rest criterion are
+# varied there one at a time.
 description: >-
-  About 3700 particles of the paper's powder in a loose cone-shaped cloud above a 1.0 mm disk
-  (40 mean diameters) settle into a pile; those that fall past the edge are removed.
+  About 2050 particles of the paper's powder in a loose cone-shaped cloud above a 0.6 mm disk
+  (24 mean diameters) settle into a pile; those that fall past the edge are removed.
 
 # The paper's calibrated powder (Table 2, section 3: mu_s 0.7, k 9e4 J/m3).
 materials:
@@ -34,7 +35,7 @@ seed: 1            # the cloud; the same seed gives the same cloud for any mater
 
 # The round base: a disk of the powder's material (as in the paper, one material for everything).
 base:
-  diameter: 1.0e-3
+  diameter: 0.6e-3
   material: powder
 
 # The cloud: a cone over the whole base holding the particles of a 55 deg cone at a settled

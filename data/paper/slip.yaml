@@ -1,15 +1,17 @@
 # PowderBed paper preset: slipping angle (paper section 3) of a thin layer of the paper's powder,
-# 4 mean diameters thick, on a periodic 24 x 24 mean-diameter plate of the powder's material
-# (about 1800 particles), by bisection over static inclinations to 0.5 deg.
+# 4 mean diameters thick (nominal; 3.5 as settled), on a periodic 16 x 16 mean-diameter plate of the
+# powder's material (about 810 particles), by bisection over static inclinations to 0.35 deg.
+# About 4-5 min on one core.
 #
 #   powderbed slip data/paper/slip.yaml --out results/slip-paper [--set seed=2]
 #
-# Plate size and layer thickness: PROVISIONAL, pending the convergence study of issue 4
-# (docs/virtual-experiments.md). Without cohesion a thin layer rolls off at atan(mu_r) = 8.5 deg
-# (tests/test_virtual_experiments.cpp), so the paper's 41.6 deg rests on the cohesion.
+# Sizes chosen by the convergence study in docs/virtual-experiments.md
+# (calibration/scripts/convergence_study.py). At the paper's set this preset reads about 28 deg, not
+# the paper's 41.6: LIGGGHTS 3.8 on the identical settled layer moves the same way
+# (bench/liggghts/slip/), so the difference is not in the contact laws; the doc says where it is.
 description: >-
-  A layer of the paper's powder, 4 mean diameters thick on a periodic 24 x 24 mean-diameter
-  plate, settled flat; gravity is then tilted about y to trial angles (bisection, 0.5 deg).
+  A layer of the paper's powder, 4 mean diameters thick on a periodic 16 x 16 mean-diameter
+  plate, settled flat; gravity is then tilted about y to trial angles (bisection, 0.35 deg).
 
 materials:
   powder:
@@ -36,8 +38,8 @@ plate:
 
 layer:
   thickness_diameters: 4      # nominal, at a settled solid fraction of bulk_packing
-  length_diameters: 24        # along x (down-slope), periodic
-  width_diameters: 24         # along y (the tilt axis), periodic
+  length_diameters: 16        # along x (down-slope), periodic
+  width_diameters: 16         # along y (the tilt axis), periodic
   periodic: [true, true]
   packing: 0.30               # of the inserted cloud
   bulk_packing: 0.55
