@@ -16,6 +16,7 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -46,18 +47,23 @@ SLIP = [("preset", "", [])] + [("seed", str(s), ["seed=%d" % s]) for s in (2, 3)
 
 
 def case_name(experiment, overrides):
-    return experiment + ("-" + "-".join(o.split(".")[-1].replace("=", "") for o in overrides) if overrides else "-preset")
+    """repose-diameter0.4e-3, slip-thickness_diameters2, ...: the last key and the value."""
+    parts = [o.split("=")[0].split(".")[-1] + o.split("=")[1] for o in overrides]
+    return experiment + "-" + ("-".join(parts) if parts else "preset")
 
 
 def run_case(binary, out, experiment, overrides):
     d = os.path.join(out, case_name(experiment, overrides))
+    log_path = d + ".log"
     if os.path.exists(os.path.join(d, "summary.json")):
         return d
+    if os.path.exists(log_path) and time.time() - os.path.getmtime(log_path) < 120:
+        return d  # another driver is running it (its progress line is younger than 2 min)
     cmd = [binary, experiment, os.path.join(ROOT, "data", "paper", experiment + ".yaml"), "--out", d]
     for o in overrides:
         cmd += ["--set", o]
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    with open(d + ".log", "w") as log:
+    with open(log_path, "w") as log:
         subprocess.run(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, check=False)
     return d
 
