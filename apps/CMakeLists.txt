@@ -17,3 +17,12 @@ set_target_properties(powderbed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINA
 if(TARGET powderbed_calibration)
   target_link_libraries(powderbed_app_lib PUBLIC powderbed_calibration)
 endif()
+
+# `powderbed report` runs studies/scripts/report.py: from an installed tree
+# (share/powderbed/scripts beside bin/), else from this source tree (a fresh clone's build).
+target_compile_definitions(powderbed_app_lib PRIVATE
+  POWDERBED_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/studies/scripts")
+include(GNUInstallDirs)
+install(TARGETS powderbed RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/studies/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/powderbed/scripts
+        FILES_MATCHING PATTERN "*.py")

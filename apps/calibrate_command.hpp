@@ -2,8 +2,19 @@
 // powderbed calibrate FILE.yaml --out DIR [--set KEY=VALUE]... [--threads N] [--parallel N]
 // (issue 5, calibration/calibrate_config.hpp, docs/calibration.md).
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 namespace pb::app {
+
+struct CalibrateOptions {
+  std::string config, out;
+  std::vector<std::string> overrides;
+  int threads = 0, parallel = 0;
+};
+
+// Loads and checks the config (InputError), runs the search, writes OUT/summary.json, prints the table.
+void run_calibrate(const CalibrateOptions& o);
 
 void add_calibrate_command(CLI::App& app);
 

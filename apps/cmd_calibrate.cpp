@@ -13,15 +13,8 @@
 namespace fs = std::filesystem;
 
 namespace pb::app {
-namespace {
 
-struct CalibrateOptions {
-  std::string config, out;
-  std::vector<std::string> overrides;
-  int threads = 0, parallel = 0;
-};
-
-void run(const CalibrateOptions& o) {
+void run_calibrate(const CalibrateOptions& o) {
   calibration::CalibrateConfig c = calibration::load_calibrate_config(o.config, o.overrides);
   if (fs::exists(o.out) && !fs::is_directory(o.out))
     throw io::InputError(io::Location{o.out, "--out", 0}, "a directory", "an existing file");
@@ -41,8 +34,6 @@ void run(const CalibrateOptions& o) {
   std::printf("  results    %s\n", (fs::path(o.out) / "summary.json").string().c_str());
 }
 
-}  // namespace
-
 void add_calibrate_command(CLI::App& app) {
   auto o = std::make_shared<CalibrateOptions>();
   CLI::App* cmd = app.add_subcommand("calibrate", "Fit material parameters to the angles of repose and slipping");
@@ -54,7 +45,7 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "OpenMP threads in all (default: all)")->check(CLI::Range(1, 4096));
   cmd->add_option("--parallel", o->parallel, "Experiment runs at once (threads are shared among them)")
       ->check(CLI::Range(1, 4096));
-  cmd->callback([o] { run(*o); });
+  cmd->callback([o] { run_calibrate(*o); });
 }
 
 }  // namespace pb::app

@@ -18,18 +18,6 @@ namespace fs = std::filesystem;
 namespace pb::app {
 namespace {
 
-struct SpreadOptions {
-  std::string config;
-  std::string out;
-  std::vector<std::string> overrides;
-  std::string calibration;
-  int threads = 0;
-  int jobs = 0;
-  bool quiet = false;
-  bool aggregate_only = false;
-  double progress_interval = 10.0;
-};
-
 std::string fmt_or_na(const nlohmann::json& j, double scale, const char* f) {
   if (!j.is_number()) return "n/a";
   char b[64];
@@ -55,6 +43,8 @@ void print_report(const nlohmann::json& summary, const studies::SweepOutcome& o,
   }
   std::printf("  summary    %s\n", (fs::path(out) / "summary.json").string().c_str());
 }
+
+}  // namespace
 
 void run_spread(const SpreadOptions& opts) {
   const studies::SpreadConfig config =
@@ -90,8 +80,6 @@ void run_spread(const SpreadOptions& opts) {
     throw std::runtime_error(message);
   }
 }
-
-}  // namespace
 
 void add_spread_command(CLI::App& app) {
   auto opts = std::make_shared<SpreadOptions>();

@@ -9,6 +9,8 @@
 #include "apps/calibrate_command.hpp"
 #include "apps/calibration_commands.hpp"
 #include "apps/commands.hpp"
+#include "apps/pipeline_command.hpp"
+#include "apps/report_command.hpp"
 #include "apps/spread_command.hpp"
 #include "core/simulation.hpp"
 #include "io/input_error.hpp"
@@ -40,10 +42,14 @@ int main(int argc, char** argv) {
   pb::app::add_repose_command(app);
   pb::app::add_slip_command(app);
   pb::app::add_calibrate_command(app);
+  pb::app::add_report_command(app);
+  pb::app::add_pipeline_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
+  } catch (const pb::app::ExitCode& e) {
+    return e.code();
   } catch (const CLI::ParseError& e) {
     return report_error(e.what(), exit_bad_input);
   } catch (const pb::io::InputError& e) {

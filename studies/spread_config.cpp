@@ -210,9 +210,12 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
   for (const auto& [key, value] : j["parameters"].items()) {
     if (std::find(std::begin(material_keys), std::end(material_keys), key) == std::end(material_keys))
       throw InputError(Location{path, "parameters." + key, 0}, expected, "'" + key + "'");
-    if (!value.is_number())
-      throw InputError(Location{path, "parameters." + key, 0}, "a number", value.dump());
-    const std::string assignment = "materials.powder." + key + "=" + io::format_number(value.get<double>());
+    // `powderbed calibrate` writes {"value": x, "std": ..., "lower": ..., "upper": ...}; a bare
+    // number is accepted too (a hand-written set).
+    const nlohmann::json& v = value.is_object() && value.contains("value") ? value["value"] : value;
+    if (!v.is_number())
+      throw InputError(Location{path, "parameters." + key, 0}, "a number or {\"value\": number}", value.dump());
+    const std::string assignment = "materials.powder." + key + "=" + io::format_number(v.get<double>());
     doc.overridden_keys.push_back(io::apply_override(doc.root, assignment, path));
     keys.push_back(key);
   }

@@ -187,6 +187,14 @@ TEST(SpreadConfig, CalibrationParametersSetThePowderAndTheWallsThatShareIt) {
   EXPECT_EQ(c.calibration_source, (dir / "summary.json").string());
   EXPECT_NE(c.resolved_yaml.find("0.55"), std::string::npos);  // a rerun of the config reproduces it
 
+  // The layout `powderbed calibrate` writes: value with its uncertainty and bounds.
+  write_text(dir / "summary.json",
+             R"({"parameters": {"sliding_friction": {"value": 0.45, "std": 0.02, "lower": 0.1, "upper": 1.0}}})");
+  const SpreadConfig fitted = load_spread_config((dir / "micro.yaml").string(), {}, dir.string());
+  EXPECT_DOUBLE_EQ(fitted.powder.sliding_friction, 0.45);
+  write_text(dir / "summary.json", R"({"parameters": {"sliding_friction": {"std": 0.02}}})");
+  EXPECT_THROW(load_spread_config((dir / "micro.yaml").string(), {}, dir.string()), pb::io::InputError);
+
   write_text(dir / "summary.json", R"({"parameters": {"stickiness": 1}})");
   try {
     load_spread_config((dir / "micro.yaml").string(), {}, dir.string());

@@ -6,6 +6,7 @@ standard deviation over the seeds), and the final state of the first seed of eac
 
     /usr/bin/python3 studies/scripts/plot_spreading.py DIR [OUT.png]
 
+The drawing functions are also used by report.py (`powderbed report`).
 Needs Debian's python3-matplotlib, python3-h5py and python3-numpy (scripts/install-deps.sh).
 """
 import json
@@ -23,6 +24,9 @@ try:
 except ImportError:  # the state panels are skipped
     h5py = None
 
+# Colour range of the diameters (um): the paper's powder, 13 to 42 um.
+D_MIN_UM, D_MAX_UM = 13, 42
+
 
 def load(out_dir):
     with open(os.path.join(out_dir, "summary.json")) as fh:
@@ -37,52 +41,118 @@ def load(out_dir):
     return summary, results
 
 
+def group_label(g):
+    return f"{g['blade_speed_m_s'] * 1e3:g} mm/s, gap {g['layer_gap_m'] * 1e6:g} um"
+
+
+def group_colors(groups):
+    return plt.cm.tab10(np.arange(max(1, len(groups))) % 10)
+
+
+def results_of(group, results):
+    """The per-seed results of one (speed, gap) point."""
+    return [r for r in results.values()
+            if r["blade_speed_m_s"] == group["blade_speed_m_s"] and r["layer_gap_m"] == group["layer_gap_m"]]
+
+
+def draw_heap(ax_angle, ax_mass, groups, results, versus="x"):
+    """Heap angle and mass of every case against the blade front x (versus="x") or time ("t")."""
+    for g, color in zip(groups, group_colors(groups)):
+        for r in results_of(g, results):
+            s = r["heap"]["series"]
+            bx = np.array(s["blade_front_x_m"])
+            x = bx * 1e6 if versus == "x" else np.array(s["time_s"]) * 1e3
+            a = np.array([np.nan if v is None else v for v in s["angle_deg"]], dtype=float)
+            first = r["seed"] == (g["seeds"][0] if g["seeds"] else r["seed"])
+            ax_angle.plot(x, a, color=color, lw=0.8, label=group_label(g) if first else None)
+            if ax_mass is not None:
+                ax_mass.plot(x, np.array(s["mass_kg"]) * 1e9, color=color, lw=0.8)
+            lo, hi = np.array(r["heap"]["steady_window_x_m"]) * 1e6
+            if versus == "t":  # the window is given in blade positions
+                if len(bx) < 2:
+                    continue
+                lo, hi = np.interp([lo * 1e-6, hi * 1e-6], bx, np.array(s["time_s"])) * 1e3
+            ax_angle.axvspan(lo, hi, color="0.9", zorder=0)
+    unit = "blade front x [um]" if versus == "x" else "time [ms]"
+    ax_angle.set(xlabel=unit, ylabel="dynamic angle of repose [deg]",
+                 title="Heap in front of the blade (grey: steady window)")
+    ax_angle.legend(fontsize=7)
+    if ax_mass is not None:
+        ax_mass.set(xlabel=unit, ylabel="heap mass [ug]", title="Heap mass")
+
+
+PROFILES = (("relative_density", 1.0, "relative density", "Bed: relative density"),
+            ("layer_thickness_m", 1e6, "effective layer thickness [um]", "Bed: effective layer thickness"),
+            ("mean_diameter_m", 1e6, "mean diameter [um]", "Bed: mean diameter"))
+
+
+def draw_profiles(axes, groups):
+    """The three bed profiles along x (mean and std over the seeds), one line per (speed, gap)."""
+    for g, color in zip(groups, group_colors(groups)):
+        xc = np.array(g["sub_region_x_centre_m"]) * 1e6
+        for ax, (key, scale, _, _) in zip(axes, PROFILES):
+            ax.errorbar(xc, np.array(g[key]["mean"]) * scale, yerr=np.array(g[key]["std"]) * scale,
+                        color=color, marker="o", ms=3, capsize=2, lw=0.8, label=group_label(g))
+    for ax, (_, _, ylabel, title) in zip(axes, PROFILES):
+        ax.set(xlabel="x [um]", ylabel=ylabel, title=title)
+        ax.legend(fontsize=7)
+    if groups:
+        axes[1].axhline(groups[0]["layer_gap_m"] * 1e6, color="k", lw=0.5, ls="--")
+
+
+def draw_reservoir(ax, groups):
+    for g, color in zip(groups, group_colors(groups)):
+        m = g["reservoir_mass_fraction"]
+        if m["mean"] is not None:
+            ax.bar(group_label(g), m["mean"] * 100, yerr=m["std"] * 100, color=color, capsize=3)
+    ax.set(ylabel="reservoir mass left [% of the feedstock]", title="Reservoir after the pass")
+    ax.tick_params(axis="x", labelsize=7)
+
+
+def draw_tables(ax, layout):
+    """The solid outline (tables, reservoir floor, build plate) from a result's `layout`, in um."""
+    a0, a1 = (v * 1e6 for v in layout["accumulation_x_m"])
+    d0, d1 = (v * 1e6 for v in layout["deposition_x_m"])
+    top, plate = layout["table_height_m"] * 1e6, layout["build_plate_height_m"] * 1e6
+    lo, hi = ax.get_xlim()
+    xs = [lo, a0, a0, a1, a1, d0, d0, d1, d1, hi]
+    zs = [top, top, 0.0, 0.0, top, top, plate, plate, top, top]
+    ax.plot(xs, zs, color="0.3", lw=1.0)
+
+
+def draw_state(fig, ax, h5_path, title, layout=None):
+    """x-z view of the final state in result.h5, markers as large as the particles, coloured by
+    diameter. Returns the scatter (for a colour bar)."""
+    with h5py.File(h5_path, "r") as f:
+        p = f["particles/position"][:] * 1e6
+        d = f["particles/diameter"][:] * 1e6
+    order = np.argsort(p[:, 1])  # far particles first, so the near ones are drawn on top
+    x_range = (p[:, 0].min() - 50, p[:, 0].max() + 50)
+    ax.set_xlim(*x_range)
+    ax.set_ylim(min(0.0, p[:, 2].min()) - 30, p[:, 2].max() + 30)
+    ax.set_aspect("equal")
+    # Marker size in points: the diameter at the axis' scale.
+    points_per_um = ax.get_position().width * fig.get_figwidth() * 72.0 / (x_range[1] - x_range[0])
+    sc = ax.scatter(p[order, 0], p[order, 2], s=(d[order] * points_per_um) ** 2, c=d[order], cmap="viridis",
+                    vmin=D_MIN_UM, vmax=D_MAX_UM, linewidths=0)
+    if layout is not None:
+        draw_tables(ax, layout)
+    ax.set(xlabel="x [um]", ylabel="z [um]", title=title)
+    return sc
+
+
 def plot(out_dir, out_png):
     summary, results = load(out_dir)
     groups = summary["cases"]
     n_state = len(groups) if h5py else 0
     fig = plt.figure(figsize=(13, 10 + 1.6 * n_state))
     rows = 3 + n_state
-    colors = plt.cm.tab10(np.arange(max(1, len(groups))))
     ax_angle = fig.add_subplot(rows, 2, 1)
     ax_mass = fig.add_subplot(rows, 2, 2)
-    ax_rd = fig.add_subplot(rows, 2, 3)
-    ax_lt = fig.add_subplot(rows, 2, 4)
-    ax_md = fig.add_subplot(rows, 2, 5)
-    ax_res = fig.add_subplot(rows, 2, 6)
-    for g, color in zip(groups, colors):
-        label = f"{g['blade_speed_m_s'] * 1e3:g} mm/s, gap {g['layer_gap_m'] * 1e6:g} um"
-        for name, r in results.items():
-            if r["blade_speed_m_s"] != g["blade_speed_m_s"] or r["layer_gap_m"] != g["layer_gap_m"]:
-                continue
-            s = r["heap"]["series"]
-            x = np.array(s["blade_front_x_m"]) * 1e6
-            a = np.array([np.nan if v is None else v for v in s["angle_deg"]])
-            ax_angle.plot(x, a, color=color, lw=0.8, label=label if r["seed"] == g["seeds"][0] else None)
-            ax_mass.plot(x, np.array(s["mass_kg"]) * 1e9, color=color, lw=0.8)
-            lo, hi = r["heap"]["steady_window_x_m"]
-            ax_angle.axvspan(lo * 1e6, hi * 1e6, color="0.9", zorder=0)
-        xc = np.array(g["sub_region_x_centre_m"]) * 1e6
-        for ax, key, scale in ((ax_rd, "relative_density", 1.0), (ax_lt, "layer_thickness_m", 1e6),
-                               (ax_md, "mean_diameter_m", 1e6)):
-            ax.errorbar(xc, np.array(g[key]["mean"]) * scale, yerr=np.array(g[key]["std"]) * scale,
-                        color=color, marker="o", ms=3, capsize=2, lw=0.8, label=label)
-        m = g["reservoir_mass_fraction"]
-        if m["mean"] is not None:
-            ax_res.bar(label, m["mean"] * 100, yerr=m["std"] * 100, color=color, capsize=3)
-    ax_angle.set(xlabel="blade front x [um]", ylabel="dynamic angle of repose [deg]",
-                 title="Heap in front of the blade (grey: steady window)")
-    ax_angle.legend(fontsize=7)
-    ax_mass.set(xlabel="blade front x [um]", ylabel="heap mass [ug]", title="Heap mass")
-    ax_rd.set(xlabel="x [um]", ylabel="relative density", title="Bed: relative density")
-    ax_lt.set(xlabel="x [um]", ylabel="effective layer thickness [um]", title="Bed: effective layer thickness")
-    if groups:
-        ax_lt.axhline(groups[0]["layer_gap_m"] * 1e6, color="k", lw=0.5, ls="--")
-    ax_md.set(xlabel="x [um]", ylabel="mean diameter [um]", title="Bed: mean diameter")
-    ax_res.set(ylabel="reservoir mass left [% of the feedstock]", title="Reservoir after the pass")
-    ax_res.tick_params(axis="x", labelsize=7)
-    for ax in (ax_rd, ax_lt, ax_md):
-        ax.legend(fontsize=7)
+    profile_axes = [fig.add_subplot(rows, 2, k) for k in (3, 4, 5)]
+    draw_heap(ax_angle, ax_mass, groups, results)
+    draw_profiles(profile_axes, groups)
+    draw_reservoir(fig.add_subplot(rows, 2, 6), groups)
 
     # Final state of the first seed of each point: x-z view coloured by diameter.
     for k, g in enumerate(groups[:n_state]):
@@ -92,20 +162,8 @@ def plot(out_dir, out_png):
         path = os.path.join(out_dir, "cases", name, "result.h5")
         if not os.path.exists(path):
             continue
-        ax = fig.add_subplot(rows, 1, 4 + k)
-        with h5py.File(path, "r") as f:
-            p = f["particles/position"][:] * 1e6
-            d = f["particles/diameter"][:] * 1e6
-        order = np.argsort(p[:, 1])
-        x_range = (p[:, 0].min() - 50, p[:, 0].max() + 50)
-        ax.set_xlim(*x_range)
-        ax.set_ylim(p[:, 2].min() - 30, p[:, 2].max() + 30)
-        ax.set_aspect("equal")
-        # Marker size in points: the diameter at the axis' scale.
-        points_per_um = ax.get_position().width * fig.get_figwidth() * 72.0 / (x_range[1] - x_range[0])
-        ax.scatter(p[order, 0], p[order, 2], s=(d[order] * points_per_um) ** 2, c=d[order], cmap="viridis",
-                   vmin=13, vmax=42, linewidths=0)
-        ax.set(xlabel="x [um]", ylabel="z [um]", title=f"{name}: final state (colour: diameter 13-42 um)")
+        draw_state(fig, fig.add_subplot(rows, 1, 4 + k), path,
+                   f"{name}: final state (colour: diameter {D_MIN_UM}-{D_MAX_UM} um)")
     fig.tight_layout()
     fig.savefig(out_png, dpi=110)
     print(f"wrote {out_png}")

@@ -6,6 +6,8 @@ and mean diameter at its start and end, the slope of the mean diameter along the
 Then per (speed, gap): means and standard deviations over the seeds found.
 
     python3 studies/scripts/spreading_table.py DIR
+
+case_rows() and group_cases() are also used by report.py (`powderbed report`).
 """
 import glob
 import json
@@ -46,11 +48,33 @@ def fmt(v, f="%.1f"):
     return "n/a" if v is None or v != v else f % v
 
 
-def main(out_dir):
+def case_rows(out_dir):
+    """One case_row per finished case under out_dir/cases, in name order."""
     rows = []
     for path in sorted(glob.glob(os.path.join(out_dir, "cases", "*", "result.json"))):
         with open(path) as fh:
             rows.append(case_row(json.load(fh)))
+    return rows
+
+
+def mean_std_text(cs, key, scale=1.0):
+    """`mean +- std` over the cases of one point (the value alone for one seed), or n/a."""
+    v = [c[key] * scale for c in cs if c[key] is not None and c[key] == c[key]]
+    if not v:
+        return "n/a"
+    return f"{statistics.mean(v):.2f} +- {statistics.stdev(v):.2f}" if len(v) > 1 else f"{v[0]:.2f}"
+
+
+def group_cases(rows):
+    """{(speed, gap): [rows]} in (speed, gap) order."""
+    groups = {}
+    for c in rows:
+        groups.setdefault((c["speed"], c["gap"]), []).append(c)
+    return dict(sorted(groups.items()))
+
+
+def main(out_dir):
+    rows = case_rows(out_dir)
     print("| case | steady heap angle (deg) | reservoir mass left (of feedstock / of pocket) | reservoir D before -> after (um) "
           "| bed thickness first/last 3 sub-regions (um) | rel. density first 3 / middle / last 3 | dD/dx along bed (um/mm) "
           "| bed particles | crushed | wall (min) |")
@@ -60,19 +84,13 @@ def main(out_dir):
               f"| {c['d_before']:.2f} -> {c['d_after']:.2f} | {c['t_start']:.0f} / {c['t_end']:.0f} "
               f"| {c['rho_start']:.2f} / {c['rho_mid']:.2f} / {c['rho_end']:.2f} | {fmt(c['d_slope'], '%+.2f')} "
               f"| {c['bed_particles']} | {c['crushed']} | {c['wall']/60:.1f} |")
-    groups = {}
-    for c in rows:
-        groups.setdefault((c["speed"], c["gap"]), []).append(c)
     print()
     print("| speed (mm/s) | gap (um) | seeds | steady heap angle (deg) | reservoir mass left (%) | reservoir D after (um) "
           "| thickness first/last 3 (um) | dD/dx (um/mm) |")
     print("|---|---|---|---|---|---|---|---|")
-    for (u, g), cs in sorted(groups.items()):
+    for (u, g), cs in group_cases(rows).items():
         def ms(key, scale=1.0):
-            v = [c[key] * scale for c in cs if c[key] is not None and c[key] == c[key]]
-            if not v:
-                return "n/a"
-            return f"{statistics.mean(v):.2f} +- {statistics.stdev(v):.2f}" if len(v) > 1 else f"{v[0]:.2f}"
+            return mean_std_text(cs, key, scale)
         print(f"| {u*1e3:.0f} | {g*1e6:.0f} | {len(cs)} | {ms('angle')} | {ms('res_frac', 100)} | {ms('d_after')} "
               f"| {ms('t_start')} / {ms('t_end')} | {ms('d_slope')} |")
 

@@ -1,0 +1,140 @@
+// powderbed pipeline FILE.yaml --out DIR (apps/pipeline_command.hpp). The stages are the
+// commands themselves (run_calibrate, run_spread, run_report), so a pipeline folder holds exactly
+// what the separate commands would write and each stage can be rerun by hand.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+
+#include "apps/calibrate_command.hpp"
+#include "apps/pipeline_command.hpp"
+#include "apps/report_command.hpp"
+#include "apps/spread_command.hpp"
+#include "calibration/calibrate_config.hpp"
+#include "io/input_error.hpp"
+#include "io/json_writer.hpp"
+#include "io/version.hpp"
+#include "io/yaml_reader.hpp"
+#include "studies/spread_config.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pb::app {
+namespace {
+
+struct PipelineOptions {
+  std::string config, out;
+  int threads = 0;
+  bool quiet = false;
+};
+
+// `file` relative to the pipeline file's folder (an absolute path is taken as it is).
+std::string stage_file(const io::MapReader& m, const std::string& pipeline_file, const char* what) {
+  const std::string f = m.string("file");
+  const fs::path p = fs::path(f).is_absolute() ? fs::path(f) : fs::path(pipeline_file).parent_path() / f;
+  if (!fs::is_regular_file(p))
+    throw m.error("file", std::string("an existing ") + what + " file (relative to the pipeline file)",
+                  "'" + f + "' (" + p.string() + " does not exist)");
+  return p.string();
+}
+
+std::vector<std::string> stage_overrides(const io::MapReader& m) {
+  std::vector<std::string> out;
+  if (!m.has("set")) return out;
+  const YAML::Node n = m.value("set");
+  if (!n.IsSequence()) throw m.error("set", "a list of KEY=VALUE", io::describe_node(n));
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (!n[i].IsScalar() || n[i].Scalar().find('=') == std::string::npos)
+      throw m.error("set", "a list of KEY=VALUE", "element " + std::to_string(i) + ": " + io::describe_node(n[i]));
+    out.push_back(n[i].Scalar());
+  }
+  return out;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+void run_pipeline(const PipelineOptions& o) {
+  const PipelineConfig p = load_pipeline_config(o.config);
+  if (fs::exists(o.out) && !fs::is_directory(o.out))
+    throw io::InputError(io::Location{o.out, "--out", 0}, "a directory", "an existing file");
+  const fs::path out(o.out);
+  fs::create_directories(out);
+  const auto start = std::chrono::steady_clock::now();
+  nlohmann::json record = {{"config_file", o.config},
+                           {"calibration", {{"file", p.calibration_file}, {"set", p.calibration_overrides}}},
+                           {"spreading", {{"file", p.spreading_file}, {"set", p.spreading_overrides}}},
+                           {"powderbed_version", version()},
+                           {"git_revision", git_revision()}};
+
+  std::fprintf(stderr, "powderbed: pipeline: 1/3 calibrate %s -> %s\n", p.calibration_file.c_str(),
+               (out / "calibration").string().c_str());
+  CalibrateOptions c;
+  c.config = p.calibration_file;
+  c.out = (out / "calibration").string();
+  c.overrides = p.calibration_overrides;
+  c.threads = o.threads;
+  run_calibrate(c);
+  record["calibration"]["wall_time_s"] = seconds_since(start);
+
+  std::fprintf(stderr, "powderbed: pipeline: 2/3 spread %s -> %s\n", p.spreading_file.c_str(),
+               (out / "spreading").string().c_str());
+  const auto spread_start = std::chrono::steady_clock::now();
+  SpreadOptions s;
+  s.config = p.spreading_file;
+  s.out = (out / "spreading").string();
+  s.overrides = p.spreading_overrides;
+  s.calibration = c.out;
+  s.threads = o.threads;
+  s.quiet = o.quiet;
+  run_spread(s);
+  record["spreading"]["wall_time_s"] = seconds_since(spread_start);
+
+  std::fprintf(stderr, "powderbed: pipeline: 3/3 report -> %s\n", (out / "report").string().c_str());
+  const auto report_start = std::chrono::steady_clock::now();
+  const int code = run_report(out.string());
+  if (code != 0) throw std::runtime_error("the report script failed (exit code " + std::to_string(code) + ")");
+  record["report_wall_time_s"] = seconds_since(report_start);
+  record["wall_time_s"] = seconds_since(start);
+  io::write_json_file((out / "pipeline.json").string(), record);
+  std::printf("powderbed pipeline: done in %.0f s\n  report     %s\n", seconds_since(start),
+              (out / "report" / "index.html").string().c_str());
+}
+
+}  // namespace
+
+PipelineConfig load_pipeline_config(const std::string& path) {
+  const io::YamlDocument doc = io::load_yaml_file(path);
+  const io::MapReader root = io::MapReader::root(doc);
+  root.allow_only({"description", "calibration", "spreading"});
+  const io::MapReader cal = root.map("calibration");
+  const io::MapReader spr = root.map("spreading");
+  cal.allow_only({"file", "set"});
+  spr.allow_only({"file", "set"});
+  PipelineConfig p;
+  p.file = path;
+  p.calibration_file = stage_file(cal, path, "calibration");
+  p.calibration_overrides = stage_overrides(cal);
+  p.spreading_file = stage_file(spr, path, "spreading study");
+  p.spreading_overrides = stage_overrides(spr);
+  // Check both configs now, so that a mistake in the spreading file does not surface after a
+  // calibration of hours. The fitted parameters are applied later; here the file's own values stand.
+  calibration::load_calibrate_config(p.calibration_file, p.calibration_overrides);
+  studies::load_spread_config(p.spreading_file, p.spreading_overrides);
+  return p;
+}
+
+void add_pipeline_command(CLI::App& app) {
+  auto o = std::make_shared<PipelineOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "pipeline", "Calibrate, run the spreading study with the fitted set, write the report (DIR/report)");
+  cmd->add_option("config", o->config, "Pipeline file (YAML), e.g. data/quick/pipeline.yaml")->required();
+  cmd->add_option("--out", o->out, "Output directory (finished evaluations and cases are reused)")->required();
+  cmd->add_option("--threads", o->threads, "OpenMP threads in all (default: all)")->check(CLI::Range(1, 4096));
+  cmd->add_flag("--quiet", o->quiet, "No progress lines of the spreading study on stderr");
+  cmd->callback([o] { run_pipeline(*o); });
+}
+
+}  // namespace pb::app

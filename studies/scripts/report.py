@@ -1,0 +1,63 @@
+#!/usr/bin/env python3
+"""The report of a results folder: PNG figures and one HTML page, DIR/report/index.html, with the
+figures beside it (relative links, so the folder can be copied or mailed as it is).
+
+    /usr/bin/python3 studies/scripts/report.py DIR        (what `powderbed report DIR` runs)
+
+DIR is recognised as
+  * a calibration (`powderbed calibrate`): DIR/summary.json and DIR/evaluations/*.json;
+  * a spreading study (`powderbed spread`): DIR/summary.json and DIR/cases/;
+  * a pipeline (`powderbed pipeline`): DIR/calibration/ and/or DIR/spreading/, each as above.
+Exit code 0 when the report is written, 2 when DIR holds none of these.
+Needs Debian's python3-matplotlib, python3-h5py and python3-numpy (scripts/install-deps.sh).
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # the sibling modules
+
+import report_calibration  # noqa: E402
+import report_html  # noqa: E402
+import report_spreading  # noqa: E402
+
+
+def parts_of(d):
+    """[(kind, folder, file name prefix)] of what d holds."""
+    if report_calibration.is_calibration_dir(d):
+        return [("calibration", d, "calibration_")]
+    if report_spreading.is_spreading_dir(d):
+        return [("spreading", d, "spreading_")]
+    parts = []
+    cal, spr = os.path.join(d, "calibration"), os.path.join(d, "spreading")
+    if report_calibration.is_calibration_dir(cal):
+        parts.append(("calibration", cal, "calibration_"))
+    if report_spreading.is_spreading_dir(spr):
+        parts.append(("spreading", spr, "spreading_"))
+    return parts
+
+
+def main(d):
+    parts = parts_of(d)
+    if not parts:
+        print(f"powderbed: error: {d}: no results to report: expected summary.json with evaluations/ "
+              "(a calibration), summary.json with cases/ (a spreading study), or calibration/ and "
+              "spreading/ (a pipeline)", file=sys.stderr)
+        return 2
+    out = os.path.join(d, "report")
+    os.makedirs(out, exist_ok=True)
+    sections = []
+    for kind, folder, prefix in parts:
+        module = report_calibration if kind == "calibration" else report_spreading
+        sections.append(module.section(folder, out, prefix))
+    title = "PowderBed report: " + os.path.basename(os.path.abspath(d))
+    index = os.path.join(out, "index.html")
+    report_html.write_atomic(index, report_html.page(title, sections))
+    n = sum(len(s["figures"]) for s in sections)
+    print(f"powderbed report: {n} figure(s), {' + '.join(k for k, _, _ in parts)}\n  report     {index}")
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    sys.exit(main(sys.argv[1]))
