@@ -61,7 +61,10 @@ def draw_heap(ax_angle, ax_mass, groups, results, versus="x"):
         for r in results_of(g, results):
             s = r["heap"]["series"]
             bx = np.array(s["blade_front_x_m"])
-            x = bx * 1e6 if versus == "x" else np.array(s["time_s"]) * 1e3
+            t = np.array(s["time_s"])
+            if versus == "t" and len(bx):  # from the blade's start (it moves at the set speed)
+                t = t - (t[0] - (bx[0] - r["layout"]["blade_front_start_x_m"]) / r["blade_speed_m_s"])
+            x = bx * 1e6 if versus == "x" else t * 1e3
             a = np.array([np.nan if v is None else v for v in s["angle_deg"]], dtype=float)
             first = r["seed"] == (g["seeds"][0] if g["seeds"] else r["seed"])
             ax_angle.plot(x, a, color=color, lw=0.8, label=group_label(g) if first else None)
@@ -71,11 +74,14 @@ def draw_heap(ax_angle, ax_mass, groups, results, versus="x"):
             if versus == "t":  # the window is given in blade positions
                 if len(bx) < 2:
                     continue
-                lo, hi = np.interp([lo * 1e-6, hi * 1e-6], bx, np.array(s["time_s"])) * 1e3
-            ax_angle.axvspan(lo, hi, color="0.9", zorder=0)
-    unit = "blade front x [um]" if versus == "x" else "time [ms]"
+                lo, hi = np.interp([lo * 1e-6, hi * 1e-6], bx, t) * 1e3
+                ax_angle.axvspan(lo, hi, color=color, alpha=0.06, zorder=0)
+            else:
+                ax_angle.axvspan(lo, hi, color="0.9", zorder=0)
+    unit = "blade front x [um]" if versus == "x" else "time since the blade started [ms]"
+    shade = "grey" if versus == "x" else "shaded"
     ax_angle.set(xlabel=unit, ylabel="dynamic angle of repose [deg]",
-                 title="Heap in front of the blade (grey: steady window)")
+                 title=f"Heap in front of the blade ({shade}: steady window)")
     ax_angle.legend(fontsize=7)
     if ax_mass is not None:
         ax_mass.set(xlabel=unit, ylabel="heap mass [ug]", title="Heap mass")
@@ -121,24 +127,36 @@ def draw_tables(ax, layout):
 
 
 def draw_state(fig, ax, h5_path, title, layout=None):
-    """x-z view of the final state in result.h5, markers as large as the particles, coloured by
-    diameter. Returns the scatter (for a colour bar)."""
+    """x-z view of the final state in result.h5 coloured by diameter. Returns the scatter; call
+    fit_markers() once the figure's layout is final, to draw the particles to scale."""
     with h5py.File(h5_path, "r") as f:
         p = f["particles/position"][:] * 1e6
         d = f["particles/diameter"][:] * 1e6
     order = np.argsort(p[:, 1])  # far particles first, so the near ones are drawn on top
-    x_range = (p[:, 0].min() - 50, p[:, 0].max() + 50)
-    ax.set_xlim(*x_range)
-    ax.set_ylim(min(0.0, p[:, 2].min()) - 30, p[:, 2].max() + 30)
+    top = p[:, 2].max()
+    if layout is not None:
+        top = max(top, layout["table_height_m"] * 1e6)
+    ax.set_xlim(p[:, 0].min() - 50, p[:, 0].max() + 50)
+    ax.set_ylim(min(0.0, p[:, 2].min()) - 30, top + 30)
     ax.set_aspect("equal")
-    # Marker size in points: the diameter at the axis' scale.
-    points_per_um = ax.get_position().width * fig.get_figwidth() * 72.0 / (x_range[1] - x_range[0])
-    sc = ax.scatter(p[order, 0], p[order, 2], s=(d[order] * points_per_um) ** 2, c=d[order], cmap="viridis",
+    sc = ax.scatter(p[order, 0], p[order, 2], s=4, c=d[order], cmap="viridis",
                     vmin=D_MIN_UM, vmax=D_MAX_UM, linewidths=0)
+    sc.diameters_um = d[order]
     if layout is not None:
         draw_tables(ax, layout)
     ax.set(xlabel="x [um]", ylabel="z [um]", title=title)
     return sc
+
+
+def fit_markers(fig, scatters):
+    """Marker areas (points^2) that make every particle as wide as its diameter at its axis'
+    final scale (known only after the layout and the equal aspect have been applied)."""
+    fig.canvas.draw()
+    for sc in scatters:
+        ax = sc.axes
+        lo, hi = ax.get_xlim()
+        points_per_um = ax.get_position().width * fig.get_figwidth() * 72.0 / (hi - lo)
+        sc.set_sizes((sc.diameters_um * points_per_um) ** 2)
 
 
 def plot(out_dir, out_png):
@@ -155,6 +173,7 @@ def plot(out_dir, out_png):
     draw_reservoir(fig.add_subplot(rows, 2, 6), groups)
 
     # Final state of the first seed of each point: x-z view coloured by diameter.
+    scatters = []
     for k, g in enumerate(groups[:n_state]):
         if not g["seeds"]:
             continue
@@ -162,9 +181,10 @@ def plot(out_dir, out_png):
         path = os.path.join(out_dir, "cases", name, "result.h5")
         if not os.path.exists(path):
             continue
-        draw_state(fig, fig.add_subplot(rows, 1, 4 + k), path,
-                   f"{name}: final state (colour: diameter {D_MIN_UM}-{D_MAX_UM} um)")
+        scatters.append(draw_state(fig, fig.add_subplot(rows, 1, 4 + k), path,
+                                   f"{name}: final state (colour: diameter {D_MIN_UM}-{D_MAX_UM} um)"))
     fig.tight_layout()
+    fit_markers(fig, scatters)
     fig.savefig(out_png, dpi=110)
     print(f"wrote {out_png}")
 

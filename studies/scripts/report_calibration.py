@@ -11,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.tri as mtri  # noqa: E402
 import numpy as np  # noqa: E402
 
 ANGLES = ("repose", "slip")
@@ -75,9 +76,66 @@ def fit_surface(u, v, y):
     return kind, lambda uu, vv: sum(c * t for c, t in zip(coef, terms(uu, vv)))
 
 
+def unique_points(u, v, y):
+    """Evaluations at the same point (a rerun, a proposal on a design point) averaged."""
+    keys = {}
+    for ui, vi, yi in zip(u, v, y):
+        keys.setdefault((round(ui, 6), round(vi, 6)), []).append(yi)
+    pts = np.array(list(keys.keys()))
+    return pts[:, 0], pts[:, 1], np.array([np.mean(vals) for vals in keys.values()])
+
+
+def quadratic_surface(u, v, y, gu, gv):
+    """The least-squares quadratic of the surrogate search on the grid, or None where it cannot be
+    trusted: fewer than 9 distinct points (a 3 x 3 design), or an excursion beyond the evaluated
+    range by more than 10 % of it (a quadratic through a few clustered points swings far outside
+    the angles actually measured)."""
+    uu, vv, yy = unique_points(u, v, y)
+    if len(yy) < 9:
+        return None
+    kind, f = fit_surface(uu, vv, yy)
+    z = f(gu, gv)
+    span = yy.max() - yy.min()
+    return z if yy.min() - 0.1 * span <= z.min() and z.max() <= yy.max() + 0.1 * span else None
+
+
+def interpolated_surface(u, v, y, gu, gv):
+    """Linear interpolation on the Delaunay triangles of the evaluations (masked outside their
+    hull), or None when they span no triangle."""
+    uu, vv, yy = unique_points(u, v, y)
+    if len(yy) < 3:
+        return None
+    try:
+        z = mtri.LinearTriInterpolator(mtri.Triangulation(uu, vv), yy)(gu, gv)
+    except (RuntimeError, ValueError):  # collinear points
+        return None
+    return z if np.ma.count(z) > 0 else None
+
+
+def surfaces(u, v, angles, gu, gv):
+    """(description, {angle: values on the grid}), the same method for both angles."""
+    quad = {a: quadratic_surface(u, v, y, gu, gv) for a, y in angles.items()}
+    if all(z is not None for z in quad.values()):
+        return "least-squares quadratic fit to the evaluations", quad
+    interp = {a: interpolated_surface(u, v, y, gu, gv) for a, y in angles.items()}
+    if all(z is not None for z in interp.values()):
+        return "linear interpolation between the evaluations (Delaunay triangles)", interp
+    fits = {a: fit_surface(*unique_points(u, v, y)) for a, y in angles.items()}
+    return "least-squares fit to the evaluations", {a: f(gu, gv) for a, (_, f) in fits.items()}
+
+
+def target_contours(ax, gx, gy, z, target, color, width):
+    """The target level (solid) and +- its uncertainty (dashed), where the surface reaches them."""
+    t, dt = target["angle_deg"], target["uncertainty_deg"]
+    for level, style, w in ((t, "-", width), (t - dt, "--", 0.7), (t + dt, "--", 0.7)):
+        if np.ma.min(z) < level < np.ma.max(z):
+            ax.contour(gx, gy, z, levels=[level], colors=color, linestyles=style, linewidths=w)
+
+
 def draw_surfaces(summary, evals, out_png):
-    """Filled contours of the fitted angle over the two free parameters, the target as a black
-    contour (dashed: +- its uncertainty), the evaluations numbered, the optimum as a red star."""
+    """Filled contours of the fitted angle over the two free parameters, its target as a black
+    contour (dashed: +- its uncertainty), the other angle's target in green (where both meet is
+    the solution), the evaluations numbered, the optimum as a red star."""
     names = evals[0]["parameter_names"]
     bounds = [(summary["parameters"][n]["lower"], summary["parameters"][n]["upper"]) for n in names]
     (l0, s0), (l1, s1) = label_of(names[0]), label_of(names[1])
@@ -87,38 +145,59 @@ def draw_surfaces(summary, evals, out_png):
     gu, gv = np.meshgrid(np.linspace(0, 1, 120), np.linspace(0, 1, 120))
     gx = (bounds[0][0] + gu * (bounds[0][1] - bounds[0][0])) * s0
     gy = (bounds[1][0] + gv * (bounds[1][1] - bounds[1][0])) * s1
+    pad_x, pad_y = 0.04 * (gx.max() - gx.min()), 0.04 * (gy.max() - gy.min())
     best = [summary["parameters"][n]["value"] for n in names]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
-    kinds = []
+    method, grids = surfaces(u, v, {a: np.array([e[f"{a}_angle_deg"] for e in evals]) for a in ANGLES}, gu, gv)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.6))
     for ax, a in zip(axes, ANGLES):
-        y = np.array([e[f"{a}_angle_deg"] for e in evals])
-        kind, f = fit_surface(u, v, y)
-        kinds.append(kind)
-        z = f(gu, gv)
+        other = ANGLES[1 - ANGLES.index(a)]
+        z = grids[a]
         cf = ax.contourf(gx, gy, z, levels=15, cmap="coolwarm")
-        fig.colorbar(cf, ax=ax, label=f"angle of {a} [deg] ({kind} fit)")
-        t = summary["targets"][a]
-        for level, style in ((t["angle_deg"], "-"), (t["angle_deg"] - t["uncertainty_deg"], "--"),
-                             (t["angle_deg"] + t["uncertainty_deg"], "--")):
-            if z.min() < level < z.max():
-                ax.contour(gx, gy, z, levels=[level], colors="k", linestyles=style, linewidths=1.5 if style == "-" else 0.8)
+        fig.colorbar(cf, ax=ax, label=f"angle of {a} [deg]")
+        target_contours(ax, gx, gy, z, summary["targets"][a], "k", 1.8)
+        target_contours(ax, gx, gy, grids[other], summary["targets"][other], "limegreen", 1.4)
         for phase, marker in PHASE_MARKERS.items():
             sel = [i for i, e in enumerate(evals) if e.get("phase") == phase]
             if sel:
                 ax.scatter(x[sel, 0] * s0, x[sel, 1] * s1, c="w", edgecolors="k", marker=marker, s=40,
-                           label=f"{phase} evaluations", zorder=3)
-        for e, xi, yi in zip(evals, x[:, 0] * s0, x[:, 1] * s1):
-            ax.annotate(f"{e['index']}: {e[f'{a}_angle_deg']:.1f}", (xi, yi), textcoords="offset points",
-                        xytext=(4, 4), fontsize=7)
+                           label=f"{phase} evaluations", zorder=3, clip_on=False)
+        for ui, vi, text in point_labels(evals, u, v, a):
+            right = ui > 0.85  # labels of points on the right edge go to their left
+            xi = (bounds[0][0] + ui * (bounds[0][1] - bounds[0][0])) * s0
+            yi = (bounds[1][0] + vi * (bounds[1][1] - bounds[1][0])) * s1
+            ax.annotate(text, (xi, yi), textcoords="offset points", xytext=(-5 if right else 5, -10 if vi > 0.9 else 4),
+                        ha="right" if right else "left", fontsize=7, annotation_clip=False, zorder=5)
         ax.scatter([best[0] * s0], [best[1] * s1], marker="*", s=260, c="red", edgecolors="k", zorder=4,
-                   label="optimum (best evaluation)")
-        ax.set(xlabel=l0, ylabel=l1, xlim=(gx.min(), gx.max()), ylim=(gy.min(), gy.max()),
-               title=f"Angle of {a}: target {t['angle_deg']:g} deg (black line, dashed +- {t['uncertainty_deg']:g})")
-        ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
+                   label="optimum (best evaluation)", clip_on=False)
+        ax.set(xlabel=l0, ylabel=l1, xlim=(gx.min() - pad_x, gx.max() + pad_x),
+               ylim=(gy.min() - pad_y, gy.max() + pad_y))
+        t, o = summary["targets"][a], summary["targets"][other]
+        ax.set_title(f"Angle of {a}: target {t['angle_deg']:g} +- {t['uncertainty_deg']:g} deg (black);\n"
+                     f"green: target of the {other} angle, {o['angle_deg']:g} deg", fontsize=10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.savefig(out_png, dpi=100)
     plt.close(fig)
-    return kinds
+    return method
+
+
+def point_labels(evals, u, v, angle):
+    """One label per cluster of evaluations closer than 3 % of the box: "i,j: angle(s)"."""
+    clusters = []
+    for e, ui, vi in zip(evals, u, v):
+        for c in clusters:
+            if abs(c[0] - ui) < 0.03 and abs(c[1] - vi) < 0.03:
+                c[2].append(e)
+                break
+        else:
+            clusters.append((ui, vi, [e]))
+    out = []
+    for ui, vi, es in clusters:
+        values = [e[f"{angle}_angle_deg"] for e in es]
+        text = f"{min(values):.1f}" if max(values) - min(values) < 0.05 else f"{min(values):.1f}-{max(values):.1f}"
+        out.append((ui, vi, ",".join(str(e["index"]) for e in es) + ": " + text))
+    return out
 
 
 def draw_curves(summary, evals, out_png):
@@ -222,11 +301,12 @@ def section(d, out_dir, prefix):
     n_free = len(evals[0]["parameter_names"]) if evals else 0
     surf = f"{prefix}surfaces.png"
     if n_free == 2 and len(evals) >= 3:
-        kinds = draw_surfaces(summary, evals, os.path.join(out_dir, surf))
+        method = draw_surfaces(summary, evals, os.path.join(out_dir, surf))
         figures.append((surf, "Response surfaces of the angle of repose (left) and the slipping angle (right) "
-                              f"over the free parameters: filled contours of a least-squares {kinds[0]} fit in the "
-                              "normalised parameters to all evaluations (numbered, with the evaluated angle), the "
-                              "target as the black contour (dashed: +- its uncertainty), the optimum as the red star."))
+                              f"over the free parameters: filled contours of the {method}, in the normalised "
+                              "parameters; the evaluations numbered (coincident ones together), with the ""evaluated angle; the "
+                              "target as the black contour (dashed: +- its uncertainty), the other angle's target in "
+                              "green (the two targets meet at the solution), the optimum as the red star."))
     elif n_free == 1:
         draw_curves(summary, evals, os.path.join(out_dir, surf))
         figures.append((surf, "Both angles against the free parameter, with the targets and the optimum."))

@@ -48,17 +48,17 @@ def draw_side_views(d, groups, results, out_png):
     cases = [(g, c) for g, c in cases if c]
     if not cases:
         return False
-    fig = plt.figure(figsize=(13, 3.2 * len(cases) + 0.6))
-    sc = None
-    for k, (g, case) in enumerate(cases):
-        ax = fig.add_subplot(len(cases), 1, k + 1)
+    fig, axes = plt.subplots(len(cases), 1, figsize=(13, 3.4 * len(cases) + 0.4), squeeze=False,
+                             layout="constrained")
+    scatters = []
+    for ax, (g, case) in zip(axes[:, 0], cases):
         name = os.path.basename(case)
         layout = results[name]["layout"] if name in results else None
-        sc = plot_spreading.draw_state(fig, ax, os.path.join(case, "result.h5"),
-                                       f"{name}: final state (reservoir left, deposited bed right)", layout)
-    fig.tight_layout(rect=(0, 0, 0.92, 1))
-    cax = fig.add_axes((0.93, 0.15, 0.015, 0.7))
-    fig.colorbar(sc, cax=cax, label="diameter [um]")
+        scatters.append(plot_spreading.draw_state(
+            fig, ax, os.path.join(case, "result.h5"), f"{name}: final state (reservoir left, deposited bed right)",
+            layout))
+    fig.colorbar(scatters[0], ax=list(axes[:, 0]), label="diameter [um]", shrink=0.8, pad=0.01)
+    plot_spreading.fit_markers(fig, scatters)
     fig.savefig(out_png, dpi=100)
     plt.close(fig)
     return True
@@ -111,7 +111,8 @@ def section(d, out_dir, prefix):
     heap = f"{prefix}heap_angle.png"
     draw_heap_angle(groups, results, os.path.join(out_dir, heap))
     figures.append((heap, "The heap in front of the blade over time (paper Fig. 5): its dynamic angle of repose "
-                          "(five-point fit of its surface) and its mass, every case; grey: the steady window "
+                          "(five-point fit of its surface) and its mass against the time since the blade started, every case; "
+                          "shaded in the colour of the case: the steady window "
                           "averaged into the steady angle."))
     for g in groups:
         case = first_case_dir(d, g)
