@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "apps/pipeline_command.hpp"
+#include "apps/report_command.hpp"
 #include "calibration/calibrate_config.hpp"
 #include "io/json_writer.hpp"
 #include "io/snapshot_file.hpp"
@@ -274,7 +275,10 @@ TEST_F(pipeline, BadFilesAreRefusedBeforeAnythingRuns) {
                  "calibration.set");
 }
 
-TEST_F(pipeline, PresetsAreValid) {
+TEST_F(pipeline, PresetsAreValidAndTheReportScriptIsFound) {
+  // A build from a clone finds the script in its source tree.
+  EXPECT_EQ(fs::canonical(pb::app::find_report_script()),
+            fs::canonical(fs::path(POWDERBED_SOURCE_DIR) / "studies" / "scripts" / "report.py"));
   // The shipped pipeline files name existing configs with valid overrides.
   for (const char* preset : {"quick", "paper"}) {
     const auto p = pb::app::load_pipeline_config(std::string(POWDERBED_SOURCE_DIR) + "/data/" + preset +

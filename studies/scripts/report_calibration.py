@@ -21,6 +21,7 @@ LABELS = {"sliding_friction": ("sliding friction mu_s", 1.0),
           "cohesion_energy_density": ("cohesion energy density k [kJ/m3]", 1e-3),
           "restitution": ("restitution e", 1.0),
           "youngs_modulus": ("Young's modulus [GPa]", 1e-9)}
+UNITS = {"cohesion_energy_density": "J/m3", "youngs_modulus": "Pa", "density": "kg/m3"}
 PHASE_MARKERS = {"grid": "s", "design": "s", "surrogate": "o", "nlopt": "^"}
 
 
@@ -266,9 +267,9 @@ def fmt(v, f="%.4g"):
 
 
 def tables(summary, evals):
-    params = [[name, fmt(p["value"]), fmt(p["std"], "%.3g"), f"[{p['lower']:g}, {p['upper']:g}]"]
+    params = [[name, UNITS.get(name, ""), fmt(p["value"]), fmt(p["std"], "%.3g"), f"[{p['lower']:g}, {p['upper']:g}]"]
               for name, p in summary["parameters"].items()]
-    params += [[name, fmt(v), "fixed", ""] for name, v in summary.get("fixed_parameters", {}).items()]
+    params += [[name, UNITS.get(name, ""), fmt(v), "fixed", ""] for name, v in summary.get("fixed_parameters", {}).items()]
     angles = []
     for a in ANGLES:
         p, t = summary["predicted"][a], summary["targets"][a]
@@ -287,7 +288,7 @@ def tables(summary, evals):
             [f"{e['repose_angle_deg']:.2f}", f"{e['slip_angle_deg']:.2f}", fmt(e["objective"]),
              f"{e.get('wall_time_s', 0):.0f}"] for e in evals]
     return [("Fitted parameters (std from the Jacobian of the response surface, replicate and measurement noise)",
-             ["parameter", "value", "std", "bounds"], params),
+             ["parameter", "unit", "value", "std", "bounds"], params),
             ("Predicted against target angles", ["angle", "predicted (deg) +- replicate std", "target (deg)",
                                                  "relative error"], angles),
             ("Search", ["", ""], info),
