@@ -37,6 +37,8 @@ def draw(case_dir, frames):
         pick = [spread[int(i)] for i in np.linspace(0, len(spread) - 1, min(frames, len(spread)))]
         fig, axes = plt.subplots(len(pick), 1, figsize=(11, 2.8 * len(pick)), squeeze=False)
         blade_x = np.array(series["blade_front_x_m"])
+        # One height for all frames, so that they are drawn at one scale.
+        z_top = max(h5["snapshots"][k]["position"][:, 2].max() for k in pick) * 1e6 + 50
         for ax, key in zip(axes[:, 0], pick):
             g = h5["snapshots"][key]
             x, d = g["position"][:], g["diameter"][:]
@@ -57,7 +59,7 @@ def draw(case_dir, frames):
                          f"heap angle {text}", fontsize=9)
             ax.set_aspect("equal")
             ax.set_xlim(front * 1e6 - 300, front * 1e6 + 900)
-            ax.set_ylim(0, max(700, x[:, 2].max() * 1e6 + 50))
+            ax.set_ylim(0, z_top)
             ax.set_ylabel("z [um]")
     axes[-1, 0].set_xlabel("x [um] (black: blade's leading face; dotted: its lower edge; red: five-point fit)")
     fig.tight_layout()

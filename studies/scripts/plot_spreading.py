@@ -97,7 +97,9 @@ def draw_profiles(axes, groups):
     for g, color in zip(groups, group_colors(groups)):
         xc = np.array(g["sub_region_x_centre_m"]) * 1e6
         for ax, (key, scale, _, _) in zip(axes, PROFILES):
-            ax.errorbar(xc, np.array(g[key]["mean"]) * scale, yerr=np.array(g[key]["std"]) * scale,
+            # No seed with a value (an empty sub-region has no mean diameter): a gap, not a 0.
+            mean = np.where(np.array(g[key]["n"]) > 0, np.array(g[key]["mean"], dtype=float), np.nan)
+            ax.errorbar(xc, mean * scale, yerr=np.array(g[key]["std"]) * scale,
                         color=color, marker="o", ms=3, capsize=2, lw=0.8, label=group_label(g))
     for ax, (_, _, ylabel, title) in zip(axes, PROFILES):
         ax.set(xlabel="x [um]", ylabel=ylabel, title=title)
@@ -120,7 +122,7 @@ def draw_tables(ax, layout):
     a0, a1 = (v * 1e6 for v in layout["accumulation_x_m"])
     d0, d1 = (v * 1e6 for v in layout["deposition_x_m"])
     top, plate = layout["table_height_m"] * 1e6, layout["build_plate_height_m"] * 1e6
-    lo, hi = ax.get_xlim()
+    lo, hi = a0 - 1e5, d1 + 1e5  # beyond any view (the axes' limits are fixed: it is clipped)
     xs = [lo, a0, a0, a1, a1, d0, d0, d1, d1, hi]
     zs = [top, top, 0.0, 0.0, top, top, plate, plate, top, top]
     ax.plot(xs, zs, color="0.3", lw=1.0)

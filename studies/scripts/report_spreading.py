@@ -57,6 +57,11 @@ def draw_side_views(d, groups, results, out_png):
         scatters.append(plot_spreading.draw_state(
             fig, ax, os.path.join(case, "result.h5"), f"{name}: final state (reservoir left, deposited bed right)",
             layout))
+    # One scale for all cases, so that the beds can be compared by eye.
+    lims = [(ax.get_xlim(), ax.get_ylim()) for ax in axes[:, 0]]
+    for ax in axes[:, 0]:
+        ax.set_xlim(min(x[0] for x, _ in lims), max(x[1] for x, _ in lims))
+        ax.set_ylim(min(y[0] for _, y in lims), max(y[1] for _, y in lims))
     fig.colorbar(scatters[0], ax=list(axes[:, 0]), label="diameter [um]", shrink=0.8, pad=0.01)
     plot_spreading.fit_markers(fig, scatters)
     fig.savefig(out_png, dpi=100)
