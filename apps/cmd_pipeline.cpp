@@ -69,6 +69,7 @@ void run_pipeline(const PipelineOptions& o) {
                            {"powderbed_version", version()},
                            {"git_revision", git_revision()}};
 
+  std::fflush(stdout);  // the stage lines (stderr) after the previous stage's table (stdout)
   std::fprintf(stderr, "powderbed: pipeline: 1/3 calibrate %s -> %s\n", p.calibration_file.c_str(),
                (out / "calibration").string().c_str());
   CalibrateOptions c;
@@ -79,6 +80,7 @@ void run_pipeline(const PipelineOptions& o) {
   run_calibrate(c);
   record["calibration"]["wall_time_s"] = seconds_since(start);
 
+  std::fflush(stdout);
   std::fprintf(stderr, "powderbed: pipeline: 2/3 spread %s -> %s\n", p.spreading_file.c_str(),
                (out / "spreading").string().c_str());
   const auto spread_start = std::chrono::steady_clock::now();
@@ -92,6 +94,7 @@ void run_pipeline(const PipelineOptions& o) {
   run_spread(s);
   record["spreading"]["wall_time_s"] = seconds_since(spread_start);
 
+  std::fflush(stdout);
   std::fprintf(stderr, "powderbed: pipeline: 3/3 report -> %s\n", (out / "report").string().c_str());
   const auto report_start = std::chrono::steady_clock::now();
   const int code = run_report(out.string());
