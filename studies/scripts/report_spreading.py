@@ -80,20 +80,21 @@ def draw_heap_angle(groups, results, out_png):
 def tables(summary, rows):
     f = spreading_table.fmt
     per_case = [[c["case"], f(c["angle"]), f"{c['res_frac'] * 100:.1f}",
-                 f(c["pocket_frac"] and c["pocket_frac"] * 100), f"{c['d_before']:.2f}", f"{c['d_after']:.2f}",
+                 f(c["pocket_frac"] and c["pocket_frac"] * 100), f"{c['d_before']:.2f}", f"{c['d_after']:.2f}", f(c["d_bed"], "%.2f"),
                  f"{c['t_start']:.0f} / {c['t_end']:.0f}", f"{c['rho_start']:.2f} / {c['rho_mid']:.2f} / {c['rho_end']:.2f}",
                  str(c["bed_particles"]), str(c["crushed"]), f"{c['wall'] / 60:.1f}"] for c in rows]
     per_point = []
     for (u, gap), cs in spreading_table.group_cases(rows).items():
         ms = lambda key, scale=1.0: spreading_table.mean_std_text(cs, key, scale)  # noqa: E731
         per_point.append([f"{u * 1e3:g}", f"{gap * 1e6:g}", str(len(cs)), ms("angle"), ms("res_frac", 100),
-                          ms("d_before"), ms("d_after"), f"{ms('t_start')} / {ms('t_end')}"])
+                          ms("d_before"), ms("d_after"), ms("d_bed"), f"{ms('t_start')} / {ms('t_end')}"])
     return [("Per (speed, gap): mean +- sample std over the seeds",
              ["speed (mm/s)", "gap (um)", "seeds", "steady heap angle (deg)", "reservoir mass left (% of feedstock)",
-              "mean D before (um)", "reservoir mean D after (um)", "bed thickness first / last 3 sub-regions (um)"],
+              "mean D before (um)", "reservoir mean D after (um)", "bed mean D (um)",
+              "bed thickness first / last 3 sub-regions (um)"],
              per_point),
             ("Per case", ["case", "steady heap angle (deg)", "reservoir mass left (% of feedstock)",
-                          "(% of pocket)", "mean D of the feedstock (um)", "reservoir mean D after (um)",
+                          "(% of pocket)", "mean D of the feedstock (um)", "reservoir mean D after (um)", "bed mean D (um)",
                           "bed thickness first / last 3 (um)", "rel. density first 3 / middle / last 3",
                           "bed particles", "crushed", "wall (min)"], per_case)]
 

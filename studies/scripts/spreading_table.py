@@ -26,6 +26,12 @@ def fit_slope(x, y):
     return sum((a - mx) * (b - my) for a, b in pts) / sxx
 
 
+def bed_mean_diameter_um(bed):
+    """Number mean diameter of the bed's particles (sub-region means weighted by their counts)."""
+    n = sum(bed["particles"])
+    return sum(d * k for d, k in zip(bed["mean_diameter_m"], bed["particles"])) / n * 1e6 if n else None
+
+
 def case_row(r):
     bed, res, heap = r["bed"], r["reservoir"], r["heap"]
     t = [v * 1e6 for v in bed["layer_thickness_m"]]
@@ -40,6 +46,7 @@ def case_row(r):
         "t_start": statistics.mean(t[:3]), "t_end": statistics.mean(t[-3:]),
         "rho_start": statistics.mean(rho[:3]), "rho_end": statistics.mean(rho[-3:]), "rho_mid": statistics.mean(rho[3:12]),
         "d_slope": fit_slope(x_mm, d), "bed_particles": bed["total_particles"],
+        "d_bed": bed_mean_diameter_um(bed),
         "crushed": r.get("crushed", {}).get("count", 0), "wall": r["wall_time_s"],
     }
 
