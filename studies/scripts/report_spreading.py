@@ -99,6 +99,17 @@ def tables(summary, rows):
                           "bed particles", "crushed", "wall (min)"], per_case)]
 
 
+def calibrated_values(summary):
+    """"name = value, ..." of the calibrated powder parameters, read from the resolved config."""
+    keys = summary.get("calibration_parameters", [])
+    try:
+        import yaml
+        powder = yaml.safe_load(summary["config"])["materials"]["powder"]
+        return ", ".join(f"{k} = {powder[k]:.4g}" for k in keys)
+    except Exception:  # no python3-yaml: the names alone
+        return ", ".join(keys)
+
+
 def section(d, out_dir, prefix):
     summary, results = plot_spreading.load(d)
     groups = summary["cases"]
@@ -132,8 +143,8 @@ def section(d, out_dir, prefix):
                              "points the angle was fitted to (red)."))
     notes = []
     if summary.get("calibration"):
-        notes.append(f"Powder parameters {', '.join(summary.get('calibration_parameters', []))} from the "
-                     f"calibration {summary['calibration']}.")
+        notes.append(f"Powder parameters from the calibration {summary['calibration']}: "
+                     f"{calibrated_values(summary)}.")
     missing = [f"{g['name']}: seeds {g['missing_seeds']}" for g in groups if g.get("missing_seeds")]
     if missing:
         notes.append("Not finished: " + "; ".join(missing) + ".")
