@@ -9,22 +9,13 @@
 
 #include "domain.hpp"
 #include "material.hpp"
+#include "gravity.hpp"
 #include "neighbor_list.hpp"
 #include "particles.hpp"
+#include "simulation_state.hpp"
 #include "walls.hpp"
 
 namespace pb {
-
-// Gravity that can rotate about an axis at a constant rate (tilt tests).
-struct GravitySchedule {
-  Vec3 initial = Vec3(0.0, 0.0, -9.81);  // m/s2 at t <= tilt_start
-  Vec3 tilt_axis = Vec3::UnitY();        // unit
-  double tilt_rate = 0.0;                // rad/s
-  double tilt_start = 0.0;               // s
-  double tilt_max = 0.0;                 // rad; the rotation stops there
-  Vec3 at(double t) const;
-  double tilt_angle(double t) const;
-};
 
 struct SimulationSettings {
   Domain domain;
@@ -90,6 +81,13 @@ class Simulation {
   // Computes forces at the current state without advancing (done before the first step).
   void prepare();
 
+  // The complete dynamic state (simulation_state.hpp). restore_state() into a Simulation built
+  // with the same materials, walls and settings continues bit for bit as this one would.
+  // Throws std::invalid_argument if the state does not fit this simulation's walls, materials
+  // or time step.
+  SimulationState save_state() const;
+  void restore_state(const SimulationState& state);
+
  private:
   void rebuild();
   // Forces and torques at the current state; final_kick > 0 also applies v += final_kick F / m.
@@ -99,8 +97,8 @@ class Simulation {
 
   std::vector<Material> materials_;
   std::vector<Wall> walls_;
-  std::vector<Vec3> wall_base_;
-  std::vector<bool> material_in_use_;  // by at least one particle  // displacement accumulated before the current motion began
+  std::vector<Vec3> wall_base_;        // displacement accumulated before the current motion began
+  std::vector<bool> material_in_use_;  // by at least one particle
   SimulationSettings settings_;
   ContactTable table_;
   Particles particles_;

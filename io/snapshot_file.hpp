@@ -33,6 +33,12 @@ class SnapshotRecorder {
              std::vector<std::pair<std::string, double>> numbers = {});
   double interval() const { return interval_; }
   const std::vector<StateSnapshot>& snapshots() const { return snapshots_; }
+  // The time of the next snapshot; with restore(), what a checkpoint needs to carry on.
+  double next_time() const { return next_; }
+  void restore(double next_time, std::vector<StateSnapshot> snapshots) {
+    next_ = next_time;
+    snapshots_ = std::move(snapshots);
+  }
 
  private:
   double interval_;
