@@ -1,5 +1,7 @@
 // powderbed run SCENE.yaml --out DIR: runs a scene file and writes DIR/final.h5, DIR/summary.json.
 // Everything is read, validated and placed before DIR is created, so bad input writes nothing.
+// Every --checkpoint-every wall seconds the run writes DIR/checkpoint.h5 (io/checkpoint_file.hpp);
+// --resume continues from it, bit for bit as the uninterrupted run (tests/test_checkpoint.cpp).
 #include <omp.h>
 
 #include <chrono>
@@ -11,9 +13,12 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.hpp"
+#include "io/checkpoint_file.hpp"
 #include "io/hdf5_writer.hpp"
-#include "io/snapshot_file.hpp"
+#include "io/input_error.hpp"
 #include "io/json_writer.hpp"
+#include "io/progress.hpp"
+#include "io/snapshot_file.hpp"
 #include "io/scene.hpp"
 #include "io/version.hpp"
 
@@ -29,8 +34,13 @@ struct RunOptions {
   std::vector<std::string> overrides;
   int threads = 0;  // 0: OpenMP's default
   bool quiet = false;
+  double progress_interval = 10.0;  // wall s between progress lines when stderr is not a terminal
+  double checkpoint_every = 300.0;  // wall s between checkpoints; 0: none
+  bool resume = false;
 };
 
+// A resumed run adds its time and work to what the checkpoint recorded, so the summary describes
+// the whole run (the work lost since the last checkpoint is not counted).
 struct RunStats {
   std::int64_t steps = 0;
   double wall_time_s = 0.0;
@@ -44,38 +54,51 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-void print_progress(const Simulation& sim, double duration, double particle_steps, double wall) {
-  const double fraction = sim.time() / duration;
-  const double rate = wall > 0.0 ? particle_steps / wall : 0.0;
-  const double remaining = fraction > 0.0 ? wall * (1.0 - fraction) / fraction : 0.0;
-  std::fprintf(stderr, "powderbed: run: t = %.4g s of %.4g s (%.0f %%), %.3g particle-steps/s, %.0f s left\n",
-               sim.time(), duration, 100.0 * fraction, rate, remaining);
+io::Checkpoint make_checkpoint(const Simulation& sim, const io::SceneConfig& scene, const RunStats& stats,
+                               const io::SnapshotRecorder& snaps) {
+  io::Checkpoint c;
+  c.state = sim.save_state();
+  c.scene = scene.resolved_yaml;
+  c.counters = {{"particle_steps", stats.particle_steps},
+                {"wall_time_s", stats.wall_time_s},
+                {"setup_wall_time_s", stats.setup_wall_time_s},
+                {"initial_particles", static_cast<double>(stats.initial_particles)}};
+  c.snapshot_next = snaps.next_time();
+  c.snapshots = snaps.snapshots();
+  return c;
 }
 
-// Steps the simulation in chunks, reporting progress to stderr every few seconds.
-RunStats run_steps(Simulation& sim, const io::SceneConfig& scene, bool quiet, io::SnapshotRecorder& snaps) {
-  constexpr double report_every_s = 5.0;
+// Steps the simulation in chunks of 100 steps (from where it is: a resumed run is part-way),
+// reporting progress, taking snapshots and writing a checkpoint every opts.checkpoint_every wall
+// seconds. A checkpoint is taken between chunks, after the snapshot offer, so a resumed run sees
+// the same chunk boundaries and takes the same snapshots.
+void run_steps(Simulation& sim, const io::SceneConfig& scene, const RunOptions& opts,
+               io::SnapshotRecorder& snaps, RunStats& stats) {
   constexpr std::int64_t chunk = 100;
-  RunStats stats;
   stats.steps = scene.step_count();
+  const fs::path checkpoint = fs::path(opts.out) / "checkpoint.h5";
+  const double previous_wall = stats.wall_time_s;
   const Clock::time_point start = Clock::now();
-  double next_report = report_every_s;
-  snaps.offer(sim, "run");
-  for (std::int64_t done = 0; done < stats.steps;) {
+  Clock::time_point last_checkpoint = start;
+  io::Progress progress("powderbed run", scene.duration, sim.time(), opts.quiet, opts.progress_interval);
+  snaps.offer(sim, "run");  // a no-op on resume: the checkpoint came after this time's offer
+  for (std::int64_t done = sim.step_count(); done < stats.steps;) {
     const std::int64_t n = std::min(chunk, stats.steps - done);
     const double particles = static_cast<double>(sim.particles().size());
     sim.run(n);
     done += n;
     stats.particle_steps += particles * static_cast<double>(n);
     snaps.offer(sim, "run");
-    const double wall = seconds_since(start);
-    if (!quiet && wall >= next_report) {
-      print_progress(sim, scene.duration, stats.particle_steps, wall);
-      next_report = wall + report_every_s;
+    progress.update(sim.time(), particles * static_cast<double>(n));
+    if (opts.checkpoint_every > 0.0 && done < stats.steps &&
+        seconds_since(last_checkpoint) >= opts.checkpoint_every) {
+      stats.wall_time_s = previous_wall + seconds_since(start);
+      io::write_checkpoint(checkpoint.string(), make_checkpoint(sim, scene, stats, snaps));
+      last_checkpoint = Clock::now();
     }
   }
-  stats.wall_time_s = seconds_since(start);
-  return stats;
+  progress.finish();
+  stats.wall_time_s = previous_wall + seconds_since(start);
 }
 
 double per_particle(std::size_t count, std::size_t particles) {
@@ -148,30 +171,79 @@ void print_warnings(const io::SceneConfig& scene) {
     std::fprintf(stderr, "powderbed: warning: %s\n", scene.timestep.warning.c_str());
 }
 
+// True when DIR holds the finished result of this very scene (a --resume has nothing to do).
+bool finished_in(const fs::path& out, const io::SceneConfig& scene) {
+  if (!fs::exists(out / "final.h5") || !fs::exists(out / "summary.json")) return false;
+  try {
+    const nlohmann::json s = io::read_json_file((out / "summary.json").string());
+    return s.contains("config") && s["config"] == scene.resolved_yaml;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+// Restores DIR/checkpoint.h5 into `sim`; false if there is none. A checkpoint of another scene
+// (an edited file, other --set values) is bad input: resuming it would silently mix two runs.
+bool resume_from_checkpoint(const fs::path& path, const io::SceneConfig& scene, Simulation& sim,
+                            RunStats& stats, io::SnapshotRecorder& snaps) {
+  if (!fs::exists(path)) return false;
+  const io::Checkpoint c = io::read_checkpoint(path.string());
+  const io::Location where{path.string(), "--resume", 0};
+  if (c.scene != scene.resolved_yaml)
+    throw io::InputError(where, "a checkpoint of this scene",
+                         "one written for a different scene or --set values (run without --resume to start afresh)");
+  try {
+    sim.restore_state(c.state);
+  } catch (const std::invalid_argument& e) {
+    throw io::InputError(where, e.what());
+  }
+  stats.particle_steps = c.counter("particle_steps");
+  stats.wall_time_s = c.counter("wall_time_s");
+  stats.setup_wall_time_s = c.counter("setup_wall_time_s");
+  stats.initial_particles = static_cast<std::size_t>(c.counter("initial_particles"));
+  snaps.restore(c.snapshot_next, c.snapshots);
+  return true;
+}
+
 void run_scene(const RunOptions& opts) {
   const Clock::time_point setup_start = Clock::now();
   const io::SceneConfig scene = io::load_scene(opts.scene, opts.overrides);
   check_output_dir(opts);
+  const fs::path out(opts.out);
+  if (opts.resume && finished_in(out, scene)) {
+    if (!opts.quiet) std::fprintf(stderr, "powderbed run: %s is finished; nothing to resume\n", opts.out.c_str());
+    print_report(io::read_json_file((out / "summary.json").string()), out);
+    return;
+  }
   if (opts.threads > 0) omp_set_num_threads(opts.threads);
   std::unique_ptr<Simulation> sim = io::build_simulation(scene);
-  sim->prepare();  // an initial blow-up stops here, before anything is written
+  io::SnapshotRecorder snaps(scene.output.snapshot_interval);
+  RunStats stats;
+  const fs::path checkpoint = out / "checkpoint.h5";
+  const bool resumed = opts.resume && resume_from_checkpoint(checkpoint, scene, *sim, stats, snaps);
+  if (!resumed) {
+    sim->prepare();  // an initial blow-up stops here, before anything is written
+    stats.initial_particles = sim->particles().size();
+    stats.setup_wall_time_s = seconds_since(setup_start);
+  }
   print_warnings(scene);
-  const std::size_t initial_particles = sim->particles().size();
-  const double setup_wall_time = seconds_since(setup_start);
+  if (!opts.quiet && opts.resume)
+    std::fprintf(stderr, resumed ? "powderbed run: resuming from %s at step %lld\n"
+                                 : "powderbed run: no checkpoint %s; starting from step %lld\n",
+                 checkpoint.string().c_str(), static_cast<long long>(sim->step_count()));
 
   fs::create_directories(opts.out);
-  io::SnapshotRecorder snaps(scene.output.snapshot_interval);
-  RunStats stats = run_steps(*sim, scene, opts.quiet, snaps);
-  stats.initial_particles = initial_particles;
-  stats.setup_wall_time_s = setup_wall_time;
+  run_steps(*sim, scene, opts, snaps, stats);
   stats.threads = omp_get_max_threads();
 
-  const fs::path out(opts.out);
-  // final.h5 (with /snapshots when output.snapshot_interval_s is set) and final.xmf for ParaView.
+  // final.h5 (with /snapshots when output.snapshot_interval_s is set) and final.xmf for ParaView,
+  // each written to a temporary file and renamed; the checkpoint goes only once both are there.
   io::write_result_files((out / "final.h5").string(), *sim,
                          io::capture_state(*sim, scene.resolved_yaml, scene.seeds()), snaps, {});
   const nlohmann::json summary = make_summary(opts, scene, *sim, stats);
   io::write_json_file((out / "summary.json").string(), summary);
+  std::error_code ignored;
+  fs::remove(checkpoint, ignored);
   print_report(summary, out);
 }
 
@@ -191,6 +263,18 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--threads", opts->threads, "OpenMP threads (default: all)")
       ->check(CLI::Range(1, 4096));
   cmd->add_flag("--quiet", opts->quiet, "No progress lines on stderr");
+  cmd->add_option("--progress-interval", opts->progress_interval,
+                  "Wall seconds between progress lines when stderr is not a terminal")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--checkpoint-every", opts->checkpoint_every,
+                  "Wall seconds between checkpoints (DIR/checkpoint.h5, removed when the run "
+                  "finishes); 0: none")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_flag("--resume", opts->resume,
+                "Continue from DIR/checkpoint.h5 (bit-identical to an uninterrupted run); "
+                "without one, start from the beginning");
   cmd->callback([opts] { run_scene(*opts); });
 }
 
