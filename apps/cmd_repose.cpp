@@ -14,6 +14,7 @@
 #include "io/hdf5_writer.hpp"
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
+#include "io/progress.hpp"
 #include "io/version.hpp"
 
 namespace fs = std::filesystem;
@@ -93,17 +94,19 @@ void run(const ReposeOptions& o) {
   if (!o.quiet)
     std::fprintf(stderr, "powderbed: repose: %zu particles over a %.4g mm base, seed %llu, %d thread(s)\n", count,
                  c.setup.base_diameter * 1e3, static_cast<unsigned long long>(c.seed), omp_get_max_threads());
-  const auto start = std::chrono::steady_clock::now();
-  double next = 5.0;
-  const auto progress = [&](const Simulation& sim, double t, double ke) {
-    if (o.quiet) return;
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (wall < next) return;
-    next = wall + 5.0;
-    std::fprintf(stderr, "powderbed: repose: t = %.4g s (max %.4g), %zu particles, kinetic energy %.3g J/particle\n", t,
-                 c.setup.settle.max_time, sim.particles().size(), ke);
+  // The settling stops at rest, at the latest after max_time: the total is an upper bound.
+  io::Progress progress("powderbed repose", c.setup.settle.max_time, 0.0, o.quiet);
+  progress.set_upper_bound();
+  std::int64_t last_step = 0;
+  const auto on_progress = [&](const Simulation& sim, double t, double ke) {
+    const std::int64_t steps = std::max<std::int64_t>(0, sim.step_count() - last_step);
+    last_step = sim.step_count();
+    char extra[96];
+    std::snprintf(extra, sizeof extra, ", %zu particles, KE %.3g J/particle", sim.particles().size(), ke);
+    progress.update(t, static_cast<double>(steps) * static_cast<double>(sim.particles().size()), extra);
   };
-  const calibration::ReposeResult r = calibration::run_repose(c.powder, c.setup, c.seed, progress);
+  const calibration::ReposeResult r = calibration::run_repose(c.powder, c.setup, c.seed, on_progress);
+  progress.finish();
   for (const auto& w : r.warnings) std::fprintf(stderr, "powderbed: warning: %s\n", w.c_str());
   fs::create_directories(o.out);
   const fs::path out(o.out);

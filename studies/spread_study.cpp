@@ -21,6 +21,7 @@
 #include "io/hdf5_writer.hpp"
 #include "io/snapshot_file.hpp"
 #include "io/json_writer.hpp"
+#include "io/progress.hpp"
 #include "io/version.hpp"
 #include "studies/bed_analysis.hpp"
 #include "studies/bed_fill.hpp"
@@ -126,6 +127,10 @@ class StageClock {
     const double wall = seconds_since(start_);
     return wall > 0.0 ? particle_steps_ / wall : 0.0;
   }
+  // Wall time left at this pace when `fraction` of the stage is done, as text.
+  std::string eta(double fraction) const {
+    return fraction > 0.0 ? io::format_duration(seconds_since(start_) * (1.0 - fraction) / fraction) : "--";
+  }
   StageStats finish(const Simulation& sim, bool settled) const {
     StageStats s;
     s.steps = sim.step_count() - s0_;
@@ -158,9 +163,10 @@ StageStats settle_stage(Simulation& sim, const RestCriterion& rest, const char* 
         if (clock.report_due())
           log_line(o,
                    format("%s: %s t = %.4g s (%.0f %% of at most %.3g s), "
-                          "KE/particle %.3g J, %.3g particle-steps/s",
+                          "KE/particle %.3g J, %.3g particle-steps/s, ETA at most %s",
                           c.name.c_str(), stage, sim.time() - t0, 100.0 * (sim.time() - t0) / rest.max_time,
-                          rest.max_time, s.kinetic_energy_per_particle, clock.rate()));
+                          rest.max_time, s.kinetic_energy_per_particle, clock.rate(),
+                          clock.eta((sim.time() - t0) / rest.max_time).c_str()));
       });
   return clock.finish(sim, r.settled);
 }
@@ -375,10 +381,11 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       snaps.offer(sim, "spread", {{"blade_front_x_m", blade_front()}});
       if (clock.report_due())
         log_line(o, format("%s: spread t = %.4g s of %.4g s (%.0f %%), blade at x = %.4g m, "
-                           "%.3g particle-steps/s",
+                           "%.3g particle-steps/s, ETA %s",
                            c.name.c_str(), sim.time() - spread_t0, duration,
                            100.0 * static_cast<double>(done) / static_cast<double>(spread_steps),
-                           blade_front(), clock.rate()));
+                           blade_front(), clock.rate(),
+                           clock.eta(static_cast<double>(done) / static_cast<double>(spread_steps)).c_str()));
     }
     const StageStats spread_stats = clock.finish(sim, true);
 
