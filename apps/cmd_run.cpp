@@ -12,6 +12,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_checks.hpp"
 #include "apps/commands.hpp"
 #include "io/checkpoint_file.hpp"
 #include "io/hdf5_writer.hpp"
@@ -265,12 +266,12 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--quiet", opts->quiet, "No progress lines on stderr");
   cmd->add_option("--progress-interval", opts->progress_interval,
                   "Wall seconds between progress lines when stderr is not a terminal")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--checkpoint-every", opts->checkpoint_every,
                   "Wall seconds between checkpoints (DIR/checkpoint.h5, removed when the run "
                   "finishes); 0: none")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_flag("--resume", opts->resume,
                 "Continue from DIR/checkpoint.h5 (bit-identical to an uninterrupted run); "

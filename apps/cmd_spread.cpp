@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cli_checks.hpp"
 #include "apps/spread_command.hpp"
 #include "io/input_error.hpp"
 #include "studies/spread_study.hpp"
@@ -108,12 +109,12 @@ void add_spread_command(CLI::App& app) {
   cmd->add_option("--calibration", opts->calibration,
                   "Calibration result folder: DIR/summary.json's `parameters` set materials.powder");
   cmd->add_option("--threads", opts->threads, "Threads of this process (default: all)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--jobs", opts->jobs,
                   "Cases run at once, sharing the threads (default: one case per thread)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--progress-interval", opts->progress_interval, "Wall seconds between progress lines")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_flag("--quiet", opts->quiet, "No progress lines on stderr");
   cmd->add_flag("--aggregate-only", opts->aggregate_only,

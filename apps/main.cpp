@@ -27,6 +27,23 @@ int report_error(const std::string& message, int code) {
   return code;
 }
 
+// CLI11 says "A subcommand is required" both when none is given and when the first word is not a
+// command; name the word and the commands instead, and point at the help that fits.
+std::string explain(const CLI::App& app, const CLI::ParseError& e, int argc, char** argv) {
+  const auto parsed = app.get_subcommands();
+  if (!parsed.empty())
+    return std::string(e.what()) + " (see powderbed " + parsed.front()->get_name() + " --help)";
+  std::string commands;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+    commands += (commands.empty() ? "" : ", ") + sub->get_name();
+  if (argc < 2) return "a command is required: " + commands + " (see powderbed --help)";
+  const std::string first = argv[1];
+  if (first.rfind('-', 0) == 0)
+    return "unknown option '" + first + "' before the command; the commands are " + commands +
+           " (see powderbed --help)";
+  return "unknown command '" + first + "'; the commands are " + commands + " (see powderbed --help)";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -34,6 +51,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("powderbed ") + pb::version() + " (git " +
                                         pb::git_revision() + ")");
   app.require_subcommand(1);
+  app.footer("Exit codes: 0 success, 2 bad input (a bad file, option or value), 1 failure. Errors go to "
+             "stderr, results to stdout and to files. 'powderbed CMD --help' describes a command.");
   pb::app::add_run_command(app);
   pb::app::add_bench_command(app);
   pb::app::add_spread_command(app);
@@ -45,7 +64,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    return report_error(e.what(), exit_bad_input);
+    return report_error(explain(app, e, argc, argv), exit_bad_input);
   } catch (const pb::io::InputError& e) {
     return report_error(e.what(), exit_bad_input);
   } catch (const pb::BlowUpError& e) {

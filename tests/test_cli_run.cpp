@@ -245,6 +245,68 @@ TEST_F(cli_run, BadOverrideAndCommandLineErrorsExit2) {
   EXPECT_NE(out_.find("powderbed"), std::string::npos);
 }
 
+TEST_F(cli_run, HelpAndVersionExit0OnStdout) {
+  ASSERT_EQ(run("--version"), 0);
+  EXPECT_EQ(out_.rfind("powderbed 0.", 0), 0u) << out_;
+  EXPECT_EQ(lines_of(out_).size(), 1u) << out_;
+  EXPECT_EQ(err_, "");
+  ASSERT_EQ(run("--help"), 0);
+  EXPECT_EQ(err_, "");
+  const std::string help = out_;
+  EXPECT_NE(help.find("Exit codes: 0 success, 2 bad input"), std::string::npos) << help;
+  for (const char* cmd : {"run", "bench", "spread", "repose", "slip", "calibrate"}) {
+    EXPECT_NE(help.find(std::string("\n  ") + cmd + " "), std::string::npos) << cmd << " missing in\n" << help;
+    EXPECT_EQ(run(std::string(cmd) + " --help"), 0) << cmd;
+    EXPECT_NE(out_.find("Usage: powderbed " + std::string(cmd)), std::string::npos) << out_;
+    EXPECT_EQ(err_, "") << cmd;
+  }
+  ASSERT_EQ(run("run --help"), 0);
+  for (const char* flag : {"--out", "--resume", "--checkpoint-every", "--progress-interval", "--quiet"})
+    EXPECT_NE(out_.find(flag), std::string::npos) << flag;
+}
+
+TEST_F(cli_run, UnknownCommandsOptionsAndValuesExit2WithOneLine) {
+  const std::string scene = write("tiny.yaml", tiny_scene);
+  const std::string out = (dir_ / "never").string();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "a command is required"},
+      {"frobnicate", "unknown command 'frobnicate'"},
+      {"--frobnicate", "unknown option '--frobnicate'"},
+      {"run '" + scene + "' --out '" + out + "' --frobnicate", "--frobnicate"},
+      {"run '" + scene + "' --out '" + out + "' --checkpoint-every -1", "--checkpoint-every"},
+      {"spread '" + scene + "' --out '" + out + "' --threads 0", "--threads"},
+      {"bench --frobnicate", "--frobnicate"},
+  };
+  for (const auto& [args, says] : cases) {
+    EXPECT_EQ(run(args), 2) << args;
+    const auto lines = lines_of(err_);
+    ASSERT_EQ(lines.size(), 1u) << args << ": " << err_;
+    EXPECT_EQ(lines[0].rfind("powderbed: error: ", 0), 0u) << lines[0];
+    EXPECT_NE(lines[0].find(says), std::string::npos) << lines[0];
+    EXPECT_NE(lines[0].find("--help"), std::string::npos) << lines[0];
+    EXPECT_EQ(out_, "") << args;
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
+// Progress goes to stderr (plain lines: stderr is a file here), the report to stdout.
+TEST_F(cli_run, ProgressLinesOnStderrResultsOnStdout) {
+  const std::string scene = write("tiny.yaml", tiny_scene);
+  const fs::path out = dir_ / "results";
+  ASSERT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --threads 1 --progress-interval 1e-6"), 0)
+      << err_;
+  const auto lines = lines_of(err_);
+  ASSERT_GE(lines.size(), 2u) << err_;
+  for (const std::string& line : lines) {
+    EXPECT_EQ(line.rfind("powderbed run: t = ", 0), 0u) << line;
+    EXPECT_NE(line.find(" particle-steps/s, ETA "), std::string::npos) << line;
+  }
+  EXPECT_NE(lines.back().find("(100 %)"), std::string::npos) << lines.back();
+  EXPECT_EQ(err_.find('\r'), std::string::npos) << "in place only on a terminal";
+  EXPECT_EQ(out_.find("ETA"), std::string::npos) << out_;
+  EXPECT_NE(out_.find("particles"), std::string::npos) << out_;
+}
+
 TEST_F(cli_run, InitialBlowUpExits1BeforeWriting) {
   std::string text = tiny_scene;
   text.replace(text.find("insert:"), std::string::npos,
