@@ -245,6 +245,7 @@ void run_scene(const RunOptions& opts) {
   io::write_json_file((out / "summary.json").string(), summary);
   std::error_code ignored;
   fs::remove(checkpoint, ignored);
+  fs::remove(checkpoint.string() + ".tmp", ignored);  // left by a kill during a checkpoint write
   print_report(summary, out);
 }
 
