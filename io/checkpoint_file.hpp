@@ -5,11 +5,12 @@
 // Format: HDF5, like every other result, so a checkpoint can be inspected with h5dump/h5py and
 // doubles are stored as IEEE binary64 exactly (no text round trip). Root attributes
 // `format` = "powderbed-checkpoint" and `format_version` (checkpoint_format_version) guard
-// against reading anything else or an older layout. Layout:
-//   /scene                 scalar string: the resolved scene/config the run was started from
+// against reading anything else or an older layout; the root attribute `scene` holds the
+// resolved scene/config the run was started from (compared on resume). Layout:
 //   /state                 one dataset per array of SimulationState (N x 3 float64 for vectors,
 //                          N for scalars, in the engine's slot order), attributes for scalars
-//   /counters              attributes: the command's own numbers (e.g. particle_steps)
+//   /counters/values       the command's own numbers (e.g. particle_steps), names in the
+//                          attribute values_names (one per line)
 //   /snapshots             attribute next_s; NNNNNN groups with the snapshot arrays
 // Written to PATH.tmp and renamed (io/atomic_file.hpp), so PATH is always a complete checkpoint.
 #include <string>
