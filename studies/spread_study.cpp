@@ -25,6 +25,7 @@
 #include "io/version.hpp"
 #include "studies/bed_analysis.hpp"
 #include "studies/bed_fill.hpp"
+#include "studies/spread_checkpoint.hpp"
 #include "studies/spread_log.hpp"
 
 namespace fs = std::filesystem;
@@ -239,6 +240,45 @@ void run_with_crush(Simulation& sim, std::int64_t steps, const CrushSettings& cr
   }
 }
 
+// The fill: the seeded cloud above the reservoir, settled until at rest, then the spill removed.
+FillRecord fill_stage(Simulation& sim, const SpreadConfig& cfg, const SpreadingLayout& layout, const SpreadCase& c,
+                      const CaseRunOptions& o, SnapshotRecorder& snaps, double blade_front) {
+  FillSettings fill;
+  fill.count = cfg.particles;
+  fill.seed = c.seed;
+  fill.diameters = cfg.diameters;
+  fill.number_fractions = cfg.number_fractions;
+  fill.material = 0;
+  fill.cloud_packing = cfg.cloud_packing;
+  insert_fill_cloud(sim, layout, fill);
+  FillRecord r;
+  r.inserted = sim.particles().size();
+  sim.prepare();
+  const StageStats stats = settle_stage(sim, cfg.fill_rest, "fill", c, o, snaps, blade_front);
+  if (!stats.settled)
+    log_line(o, format("%s: warning: the fill did not come to rest within %.3g s", c.name.c_str(),
+                       cfg.fill_rest.max_time));
+  r.steps = stats.steps;
+  r.simulated_time = stats.simulated_time;
+  r.wall_time = stats.wall_time;
+  r.particle_steps = stats.particle_steps;
+  r.settled = stats.settled;
+  // Powder that slumped off the pile over the tables (or into the deposition pocket) is not
+  // feedstock of the reservoir: it is removed so that the bed holds only spread powder.
+  if (cfg.remove_spill) {
+    Particles& P = sim.particles();
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      const double x = P.position[i].x();
+      if (x >= layout.accumulation_begin && x < layout.accumulation_end) continue;
+      ++r.spill;
+      r.spill_mass += P.mass[i];
+      P.position[i].z() = layout.domain.max.z() + 1.0;  // outside: dropped by the rebuild
+    }
+    if (r.spill > 0) sim.prepare();
+  }
+  return r;
+}
+
 json sample_json(const PowderSample& s) {
   return {{"particles", s.particles}, {"mass_kg", s.mass}, {"mean_diameter_m", s.mean_diameter}};
 }
@@ -298,36 +338,25 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
   const char* stage = "fill";
 
   auto body = [&]() -> json {
-    // ---- fill
-    FillSettings fill;
-    fill.count = cfg.particles;
-    fill.seed = c.seed;
-    fill.diameters = cfg.diameters;
-    fill.number_fractions = cfg.number_fractions;
-    fill.material = 0;
-    fill.cloud_packing = cfg.cloud_packing;
-    insert_fill_cloud(sim, layout, fill);
-    const std::size_t inserted = sim.particles().size();
-    sim.prepare();
-    const StageStats fill_stats = settle_stage(sim, cfg.fill_rest, "fill", c, o, snaps, blade_front());
-    if (!fill_stats.settled)
-      log_line(o, format("%s: warning: the fill did not come to rest within %.3g s", c.name.c_str(),
-                         cfg.fill_rest.max_time));
-    // Powder that slumped off the pile over the tables (or into the deposition pocket) is not
-    // feedstock of the reservoir: it is removed so that the bed holds only spread powder.
-    std::size_t spill = 0;
-    double spill_mass = 0.0;
-    if (cfg.remove_spill) {
-      Particles& P = sim.particles();
-      for (std::size_t i = 0; i < P.size(); ++i) {
-        const double x = P.position[i].x();
-        if (x >= layout.accumulation_begin && x < layout.accumulation_end) continue;
-        ++spill;
-        spill_mass += P.mass[i];
-        P.position[i].z() = layout.domain.max.z() + 1.0;  // outside: dropped by the rebuild
-      }
-      if (spill > 0) sim.prepare();
+    // ---- fill, or the filled bed of an earlier, interrupted run of this case
+    const std::string checkpoint = (fs::path(case_dir) / "checkpoint.h5").string();
+    const std::string key = case_key(cfg, c).dump();
+    FillRecord filled_record;
+    if (read_fill_checkpoint(checkpoint, key, sim, filled_record, snaps)) {
+      log_line(o, format("%s: resuming from the filled bed in %s", c.name.c_str(), checkpoint.c_str()));
+    } else {
+      filled_record = fill_stage(sim, cfg, layout, c, o, snaps, blade_front());
+      fs::create_directories(case_dir);
+      write_fill_checkpoint(checkpoint, sim, key, filled_record, snaps);
     }
+    const std::size_t inserted = filled_record.inserted, spill = filled_record.spill;
+    const double spill_mass = filled_record.spill_mass;
+    StageStats fill_stats;
+    fill_stats.steps = filled_record.steps;
+    fill_stats.simulated_time = filled_record.simulated_time;
+    fill_stats.wall_time = filled_record.wall_time;
+    fill_stats.particle_steps = filled_record.particle_steps;
+    fill_stats.settled = filled_record.settled;
     const Arrays filled = arrays_of(sim);
     const PowderSample feedstock = analyze_powder(filled.radius, filled.mass);
     // The reservoir: what lies below the blade's path over the accumulation zone.
@@ -558,6 +587,11 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     result["wall_time_s"] = wall;
     result["particle_steps_per_s"] = wall > 0.0 ? total_particle_steps / wall : 0.0;
     io::write_json_file((fs::path(case_dir) / "result.json").string(), result);
+    if (!o.keep_checkpoint) {
+      std::error_code ignored;
+      fs::remove(checkpoint, ignored);
+      fs::remove(checkpoint + ".tmp", ignored);
+    }
     return result;
   };
 

@@ -25,6 +25,7 @@ struct CaseRunOptions {
   bool quiet = false;
   double progress_interval_s = 10.0;  // wall seconds between progress lines on stderr
   std::string log_prefix;             // put before every line (e.g. the MPI rank)
+  bool keep_checkpoint = false;       // keep CASE/checkpoint.h5 (the filled bed) after the case
 };
 
 // What a case's result depends on: the config without the sweep, and (speed, gap, seed).
@@ -37,6 +38,8 @@ bool case_finished(const SpreadConfig& config, const SpreadCase& c, const std::s
 
 // Runs one case and writes case_dir/result.h5 (the final state, /snapshots/NNNNNN at the set
 // cadence) and then case_dir/result.json; returns the JSON. Throws BlowUpError on a blow-up.
+// After the fill it writes case_dir/checkpoint.h5 and resumes from it when started again
+// (studies/spread_checkpoint.hpp); the file is removed once result.json is written.
 nlohmann::json run_spread_case(const SpreadConfig& config, const SpreadCase& c, const std::string& case_dir,
                                const CaseRunOptions& options = {});
 

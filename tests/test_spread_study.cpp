@@ -337,6 +337,49 @@ TEST(SpreadStudy, MicroCaseWritesItsFilesSkipsWhenFinishedAndIsThreadIndependent
   fs::remove_all(dir);
 }
 
+// A case killed after its fill starts again from CASE/checkpoint.h5 (the filled bed) and gives
+// the result of the uninterrupted case bit for bit; the checkpoint goes once the case is done.
+TEST(SpreadStudy, CaseResumesFromItsFilledBedBitIdentically) {
+  const fs::path dir = temp_dir("resume");
+  const SpreadConfig c = parse(micro);
+  const SpreadCase k = c.cases().front();
+  CaseRunOptions o;
+  o.threads = 1;
+  o.quiet = true;
+  o.keep_checkpoint = true;  // as if killed after the fill: the checkpoint stays
+  const json whole = run_spread_case(c, k, (dir / "whole").string(), o);
+  ASSERT_TRUE(fs::exists(dir / "whole" / "checkpoint.h5"));
+
+  fs::create_directories(dir / "resumed");
+  fs::copy_file(dir / "whole" / "checkpoint.h5", dir / "resumed" / "checkpoint.h5");
+  o.keep_checkpoint = false;
+  const json resumed = run_spread_case(c, k, (dir / "resumed").string(), o);
+  omp_set_num_threads(1);
+  EXPECT_FALSE(fs::exists(dir / "resumed" / "checkpoint.h5"));
+  // The fill's own record (its wall time too) comes from the checkpoint: it was not run again.
+  EXPECT_EQ(resumed["stages"]["fill"], whole["stages"]["fill"]);
+  EXPECT_EQ(resumed["particles"], whole["particles"]);
+  EXPECT_EQ(resumed["bed"], whole["bed"]);
+  EXPECT_EQ(resumed["reservoir"], whole["reservoir"]);
+  EXPECT_EQ(resumed["heap"]["series"], whole["heap"]["series"]);
+  EXPECT_EQ(resumed["snapshots"], whole["snapshots"]);
+  const auto a = pb::io::read_particle_state((dir / "whole" / "result.h5").string());
+  const auto b = pb::io::read_particle_state((dir / "resumed" / "result.h5").string());
+  ASSERT_EQ(a.id, b.id);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a.position[i], b.position[i]) << i;
+    EXPECT_EQ(a.velocity[i], b.velocity[i]) << i;
+    EXPECT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << i;
+  }
+
+  // A checkpoint of another config is not used: the case runs its own fill.
+  fs::create_directories(dir / "other");
+  fs::copy_file(dir / "whole" / "checkpoint.h5", dir / "other" / "checkpoint.h5");
+  const json other = run_spread_case(parse(micro, {"fill.cloud_packing=0.2"}), k, (dir / "other").string(), o);
+  EXPECT_NE(other["stages"]["fill"], whole["stages"]["fill"]);
+  fs::remove_all(dir);
+}
+
 int run(const std::string& command) {
   const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
