@@ -37,6 +37,7 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(parallel)
 add_subdirectory(studies)
 add_subdirectory(calibration)
 add_subdirectory(apps)

@@ -1,6 +1,8 @@
 // powderbed calibrate FILE.yaml --out DIR: searches the free material parameters so that the
 // virtual angle of repose and slipping angle match the targets. Every evaluation is stored in
-// DIR/evaluations/ and reused on a rerun; DIR/summary.json is the report.
+// DIR/evaluations/ and reused on a rerun; DIR/summary.json is the report. Under mpirun every rank
+// runs the same search and the ranks share each batch of evaluations (calibration/search.hpp);
+// rank 0 alone reports.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -9,6 +11,7 @@
 #include "calibration/calibrate_config.hpp"
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
+#include "parallel/mpi_world.hpp"
 
 namespace fs = std::filesystem;
 
@@ -28,11 +31,16 @@ void run(const CalibrateOptions& o) {
   if (o.threads > 0) c.settings.threads = o.threads;
   if (o.parallel > 0) c.settings.parallel_evaluations = o.parallel;
   fs::create_directories(o.out);
-  std::fprintf(stderr, "powderbed: calibrate: %s, %zu free parameter(s), %zu seed(s), %d evaluation(s) at once\n",
-               calibration::to_string(c.settings.strategy), c.settings.parameters.size(), c.settings.seeds.size(),
-               c.settings.parallel_evaluations);
+  const parallel::World world = parallel::world();
+  const std::string ranks = world.size > 1 ? " on each of " + std::to_string(world.size) + " MPI ranks" : "";
+  if (world.rank == 0)
+    std::fprintf(stderr, "powderbed: calibrate: %s, %zu free parameter(s), %zu seed(s), %d evaluation(s) at once%s\n",
+                 calibration::to_string(c.settings.strategy), c.settings.parameters.size(), c.settings.seeds.size(),
+                 c.settings.parallel_evaluations, ranks.c_str());
   const auto r = calibration::calibrate(c.settings, calibration::make_experiment_angles(c), o.out);
+  if (world.rank != 0) return;
   nlohmann::json j = calibration::calibration_summary(c.settings, r);
+  j["mpi_ranks"] = world.size;
   j["config_file"] = o.config;
   j["overrides"] = o.overrides;
   j["config"] = c.resolved_yaml;

@@ -1,18 +1,13 @@
-// The evaluation store of calibrate(): cache by (parameter values, seeds, experiment hash),
-// OUT/evaluations/NNNN.json written atomically as each evaluation completes, and a small pool of
-// threads over the (point, seed) tasks of a batch. Results do not depend on the pool size: every
-// task is deterministic per seed and the batch is assembled in order.
-#include <omp.h>
-
+// The evaluation store of calibrate(): cache by (parameter values, seeds, experiment hash) and
+// OUT/evaluations/NNNN.json written atomically as each evaluation completes. The batches
+// themselves run in calibrate_batch.cpp.
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <thread>
+#include <stdexcept>
 
 #include "calibration/search.hpp"
 #include "io/json_writer.hpp"
@@ -22,8 +17,22 @@ namespace fs = std::filesystem;
 namespace pb::calibration::detail {
 
 EvaluationStore::EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::string out_dir)
-    : s_(s), fn_(std::move(fn)), out_(std::move(out_dir)) {
+    : s_(s), world_(parallel::world()), fn_(std::move(fn)), out_(std::move(out_dir)) {
   load();
+  // Ranks that read different stores would split different batches: every rank must see the same
+  // OUT (a file system shared by all), and none may write before all have read it.
+  std::vector<std::string> keys{std::to_string(next_index_)};
+  for (const auto& [k, e] : stored_) keys.push_back(k);
+  check_ranks_agree("the stored evaluations in " + out_ + "/evaluations (it must be on a file system all ranks see)",
+                    keys);
+}
+
+void EvaluationStore::check_ranks_agree(const std::string& what, const std::vector<std::string>& keys) const {
+  if (world_.size < 2) return;
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a: the same on every machine, unlike std::hash
+  for (const auto& k : keys)
+    for (const char c : k + '\n') h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  if (!parallel::same_on_all_ranks(h)) throw std::runtime_error("calibration: MPI ranks differ in " + what);
 }
 
 std::vector<double> EvaluationStore::to_x(const std::vector<double>& u) const {
@@ -115,79 +124,12 @@ void EvaluationStore::store(const Evaluation& e) const {
   j["angles_std_deg"] = {e.std[0], e.std[1]};
   j["objective"] = e.objective;
   j["wall_time_s"] = e.wall_time;
+  j["mpi_rank"] = world_.rank;  // that stored it: ran it, or its first seed (0 without mpirun)
   j["experiment_hash"] = s_.experiment_hash;
   char name[32];
   std::snprintf(name, sizeof name, "%04d.json", e.index);
   fs::create_directories(fs::path(out_) / "evaluations");
   io::write_json_file((fs::path(out_) / "evaluations" / name).string(), j);
-}
-
-std::vector<Evaluation> EvaluationStore::evaluate(const std::vector<std::vector<double>>& points,
-                                                  const std::string& phase) {
-  std::vector<Evaluation> out(points.size());
-  std::vector<int> remaining(points.size(), 0);
-  struct Task { std::size_t point, seed; };
-  std::vector<Task> tasks;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    out[i].x = to_x(points[i]);
-    out[i].seeds = s_.seeds;
-    out[i].phase = phase;
-    const auto hit = stored_.find(key(out[i].x));
-    if (hit != stored_.end()) {
-      out[i] = hit->second;
-      out[i].reused = true;
-      out[i].phase = phase;
-      continue;
-    }
-    out[i].per_seed.assign(s_.seeds.size(), {0.0, 0.0});
-    remaining[i] = static_cast<int>(s_.seeds.size());
-    for (std::size_t k = 0; k < s_.seeds.size(); ++k) tasks.push_back({i, k});
-  }
-  const int workers = std::max(1, std::min<int>(s_.parallel_evaluations, static_cast<int>(tasks.size())));
-  const int total = s_.threads > 0 ? s_.threads : omp_get_max_threads();
-  const int per_task = std::max(1, total / std::max(1, s_.parallel_evaluations));
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  auto work = [&] {
-    omp_set_num_threads(per_task);
-    for (std::size_t t; (t = next++) < tasks.size();) {
-      const Task task = tasks[t];
-      try {
-        const auto start = std::chrono::steady_clock::now();
-        const auto angles = fn_(out[task.point].x, s_.seeds[task.seed]);
-        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::lock_guard<std::mutex> lock(mutex_);
-        Evaluation& e = out[task.point];
-        e.per_seed[task.seed] = angles;
-        e.wall_time += wall;
-        if (--remaining[task.point] == 0) {
-          e.index = next_index_++;
-          finish(e);
-          store(e);
-          stored_[key(e.x)] = e;
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (!failure) failure = std::current_exception();
-        next = tasks.size();
-      }
-    }
-  };
-  if (workers == 1) {
-    const int saved = omp_get_max_threads();
-    work();
-    omp_set_num_threads(saved);
-  } else {
-    std::vector<std::thread> pool;
-    for (int w = 0; w < workers; ++w) pool.emplace_back(work);
-    for (auto& th : pool) th.join();
-  }
-  if (failure) std::rethrow_exception(failure);
-  for (auto& e : out) {
-    (e.reused ? reused_ : computed_)++;
-    history_.push_back(e);
-  }
-  return out;
 }
 
 Evaluation EvaluationStore::evaluate_one(const std::vector<double>& u, const std::string& phase) {

@@ -45,6 +45,9 @@ void run_nlopt(EvaluationStore& store, CalibrateResult& r) {
     throw std::invalid_argument("unknown NLopt algorithm " + s.nlopt_algorithm);
   }
   if (s.initial_grid && s.nlopt_algorithm.rfind("LN_", 0) == 0) store.evaluate(grid_points(s), "grid");
+  // Stochastic algorithms (GN_CRS2_LM, GN_ISRES, ...) would seed from the clock: a fixed seed
+  // makes every run, and every MPI rank, follow the same search.
+  nlopt::srand(1);
   nlopt::opt opt(algorithm, p);
   opt.set_lower_bounds(std::vector<double>(p, 0.0));
   opt.set_upper_bounds(std::vector<double>(p, 1.0));

@@ -1,20 +1,27 @@
 #pragma once
-// Internals of calibrate(): the evaluation store (cache, storage, parallel runs) and the
-// strategies (grid.cpp, nlopt_search.cpp, surrogate.cpp). Parameters are searched in normalised
-// coordinates u in [0, 1]^p (x = lower + u (upper - lower)).
+// Internals of calibrate(): the evaluation store (cache and storage: calibrate_store.cpp; batches
+// run on threads and MPI ranks: calibrate_batch.cpp) and the strategies (grid.cpp,
+// nlopt_search.cpp, surrogate.cpp). Parameters are searched in normalised coordinates u in [0, 1]^p
+// (x = lower + u (upper - lower)).
+//
+// Under MPI every rank runs the same deterministic search and asks the store for the same batches;
+// the store splits each batch's (point, seed) tasks among the ranks and sums the results over
+// them, so every rank continues with identical evaluations.
 #include <map>
 #include <mutex>
 #include <string>
 #include <vector>
 
 #include "calibration/calibrate.hpp"
+#include "parallel/mpi_world.hpp"
 
 namespace pb::calibration::detail {
 
 class EvaluationStore {
  public:
   EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::string out_dir);
-  // Evaluates every point (u coordinates), reusing stored ones; parallel over (point, seed).
+  // Evaluates every point (u coordinates), reusing stored ones; parallel over (point, seed) tasks,
+  // on threads and over MPI ranks. Every rank must call it with the same points.
   std::vector<Evaluation> evaluate(const std::vector<std::vector<double>>& u, const std::string& phase);
   Evaluation evaluate_one(const std::vector<double>& u, const std::string& phase);
   const std::vector<Evaluation>& history() const { return history_; }
@@ -26,12 +33,21 @@ class EvaluationStore {
   const CalibrateSettings& settings() const { return s_; }
 
  private:
+  struct Task {
+    std::size_t point, seed;
+  };
+  struct Batch;  // calibrate_batch.cpp
   std::string key(const std::vector<double>& x) const;
   void load();
+  void check_ranks_agree(const std::string& what, const std::vector<std::string>& keys) const;
   void store(const Evaluation& e) const;
   void finish(Evaluation& e) const;
+  Batch prepare(const std::vector<std::vector<double>>& points, const std::string& phase);
+  void run_local(Batch& b);
+  void gather(Batch& b);
 
   const CalibrateSettings& s_;
+  parallel::World world_;
   AnglesFn fn_;
   std::string out_;
   std::map<std::string, Evaluation> stored_;

@@ -3,7 +3,6 @@
 #include <omp.h>
 
 #include <atomic>
-#include <cstdlib>
 #include <filesystem>
 #include <mutex>
 #include <stdexcept>
@@ -11,10 +10,7 @@
 #include <thread>
 #include <vector>
 
-#ifdef POWDERBED_WITH_MPI
-#include <mpi.h>
-#endif
-
+#include "parallel/mpi_world.hpp"
 #include "studies/spread_log.hpp"
 #include "studies/spread_study.hpp"
 
@@ -54,26 +50,10 @@ std::vector<int> assign_ranks(const SpreadConfig& cfg, const std::vector<SpreadC
 
 SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
   SweepOutcome out;
-#ifdef POWDERBED_WITH_MPI
   // Under mpirun (or another launcher) the ranks share the cases; a plain start runs alone.
-  static const bool launched =
-      std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
-  if (launched) {
-    int ready = 0;
-    MPI_Initialized(&ready);
-    if (!ready) {
-      int provided = 0;
-      MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
-      std::atexit([] {
-        int finalized = 0;
-        MPI_Finalized(&finalized);
-        if (!finalized) MPI_Finalize();
-      });
-    }
-    MPI_Comm_rank(MPI_COMM_WORLD, &out.rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &out.ranks);
-  }
-#endif
+  const parallel::World world = parallel::world();
+  out.rank = world.rank;
+  out.ranks = world.size;
   CaseRunOptions base;
   base.quiet = so.quiet;
   base.progress_interval_s = so.progress_interval_s;
@@ -145,25 +125,20 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
   std::sort(out.failures.begin(), out.failures.end());
   out.failed = out.failures.size();
 
-#ifdef POWDERBED_WITH_MPI
-  if (out.ranks > 1) MPI_Barrier(MPI_COMM_WORLD);
-#endif
+  parallel::barrier();
   if (out.rank == 0) {
     fs::create_directories(so.out_dir);
     out.summary = write_spread_summary(cfg, so.out_dir);
   }
-#ifdef POWDERBED_WITH_MPI
-  // Every rank learns how many cases failed anywhere, so all exit alike.
+  // Every rank learns how many cases failed, ran and were skipped anywhere, so all exit alike.
   if (out.ranks > 1) {
-    long local_failed = static_cast<long>(out.failures.size()), total_failed = 0;
-    MPI_Allreduce(&local_failed, &total_failed, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
-    out.failed = static_cast<std::size_t>(total_failed);
-    long counts[2] = {static_cast<long>(out.ran), static_cast<long>(out.skipped)}, totals[2] = {0, 0};
-    MPI_Allreduce(counts, totals, 2, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
-    out.ran = static_cast<std::size_t>(totals[0]);
-    out.skipped = static_cast<std::size_t>(totals[1]);
+    std::vector<long> counts{static_cast<long>(out.failures.size()), static_cast<long>(out.ran),
+                             static_cast<long>(out.skipped)};
+    parallel::sum(counts);
+    out.failed = static_cast<std::size_t>(counts[0]);
+    out.ran = static_cast<std::size_t>(counts[1]);
+    out.skipped = static_cast<std::size_t>(counts[2]);
   }
-#endif
   return out;
 }
 
