@@ -1,10 +1,13 @@
 // `mpirun -np 2 powderbed calibrate` gives the serial run's result: the same fitted parameters,
 // angles, evaluations (files and values) and stop reason, with the batches shared between the two
-// ranks. The experiments are the quick presets shrunk to a few seconds per run (the numbers need
-// not be a good calibration, only deterministic).
+// ranks. The experiments are the quick presets shrunk to about a second of CPU per run (the angles
+// are far from converged, and need only be deterministic; the two seeds' repose angles differ, so
+// results given to the wrong seed or point would show). Measured: 8 s CPU per calibrate run, 24 s
+// wall for the serial one on two cores shared with other jobs (load average 10).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -41,22 +44,24 @@ std::string calibrate_command(const fs::path& out) {
   std::string cmd = std::string(POWDERBED_BINARY) + " calibrate " + src + "/data/quick/calibrate.yaml --out " +
                     out.string() + " --threads 1 --parallel 1";
   for (const char* set : {"seeds=[1,2]", "grid.points=[2,1]", "search.max_evaluations=1",
-                          "experiments.repose.set=[base.diameter=0.2e-3,settle.max_time=0.005,"
+                          "experiments.repose.set=[base.diameter=0.2e-3,settle.max_time=0.003,"
                           "settle.rest_window=0.5e-3,settle.rest_energy_per_particle=1.0e-15,extractor.angle=height]",
                           "experiments.slip.set=[layer.thickness_diameters=2,layer.length_diameters=6,"
-                          "layer.width_diameters=6,settle.max_time=0.004,settle.rest_window=0.5e-3,"
-                          "onset.bisection.tolerance_deg=15,onset.bisection.hold_time=1.0e-3]"})
+                          "layer.width_diameters=6,settle.max_time=0.002,settle.rest_window=0.5e-3,"
+                          "onset.bisection.tolerance_deg=20,onset.bisection.hold_time=0.6e-3]"})
     cmd += std::string(" --set '") + set + "'";
   return cmd;
 }
 
+// DIR/evaluations/0000.json, 0001.json, ... in order, up to the first missing number.
 std::vector<json> evaluation_files(const fs::path& out) {
   std::vector<json> files;
-  for (int i = 0; fs::exists(out / "evaluations" / (std::string(i < 10 ? "000" : "00") + std::to_string(i) + ".json"));
-       ++i)
-    files.push_back(pb::io::read_json_file(
-        (out / "evaluations" / (std::string(i < 10 ? "000" : "00") + std::to_string(i) + ".json")).string()));
-  return files;
+  for (int i = 0;; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof name, "%04d.json", i);
+    if (!fs::exists(out / "evaluations" / name)) return files;
+    files.push_back(pb::io::read_json_file((out / "evaluations" / name).string()));
+  }
 }
 
 TEST(CalibrationMpi, TwoRanksGiveTheSerialSummary) {
@@ -96,7 +101,19 @@ TEST(CalibrationMpi, TwoRanksGiveTheSerialSummary) {
   EXPECT_EQ(b[2]["mpi_rank"], 1);  // whole on rank 1: stored by it as soon as it finished
   // Only rank 0 reports.
   const std::string log = read_text(dir / "mpi.log");
+  EXPECT_NE(log.find("powderbed calibrate:"), std::string::npos) << log;
   EXPECT_EQ(log.find("powderbed calibrate:"), log.rfind("powderbed calibrate:")) << log;
+
+  // A rerun under MPI reads the stored evaluations on both ranks and reuses all of them.
+  ASSERT_EQ(run("OMPI_MCA_plm_rsh_agent= mpirun --allow-run-as-root --oversubscribe -np 2 " +
+                calibrate_command(dir / "mpi") + " > " + (dir / "again.log").string() + " 2>&1"),
+            0)
+      << read_text(dir / "again.log");
+  const json again = pb::io::read_json_file((dir / "mpi" / "summary.json").string());
+  EXPECT_EQ(again["evaluations_computed"], 0);
+  EXPECT_EQ(again["evaluations_reused"], 4);
+  EXPECT_EQ(again["parameters"], serial["parameters"]);
+  EXPECT_EQ(evaluation_files(dir / "mpi").size(), 4u);
   fs::remove_all(dir);
 }
 
