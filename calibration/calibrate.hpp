@@ -6,6 +6,7 @@
 // replace run_repose/run_slip by an analytic stand-in. Every evaluation (one parameter set, all
 // seeds) is stored in OUT/evaluations/NNNN.json and reused on a rerun with the same OUT (matched
 // by parameter values, seeds and the experiments' config hash). Strategies: grid, nlopt, surrogate.
+// Evaluations run on threads and, under mpirun, over MPI ranks with the serial result (search.hpp).
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -49,8 +50,8 @@ struct CalibrateSettings {
   double xtol_rel = 1e-3;    // nlopt: on the normalised parameters
   double ftol_abs = 1e-6;    // nlopt: on the objective
   double tolerance_rel = 0.04;  // surrogate: stop when both relative errors are below
-  int parallel_evaluations = 1;  // tasks (parameter set x seed) at once
-  int threads = 0;               // OpenMP threads in all (0: all); each task gets threads / parallel
+  int parallel_evaluations = 1;  // tasks (parameter set x seed) at once, per MPI rank
+  int threads = 0;               // OpenMP threads per rank (0: all); each task gets threads / parallel
   std::string experiment_hash;   // of the experiments' resolved configs (matches stored evaluations)
 };
 

@@ -12,7 +12,7 @@
 //   grid: {points: [3, 3]}
 //   search: {max_evaluations: 20, initial_grid: true, tolerance_rel: 0.04}
 //   nlopt: {algorithm: LN_BOBYQA, xtol_rel: 1e-3, ftol_abs: 1e-6}
-//   parallel: {evaluations: 1, threads: 0}
+//   parallel: {evaluations: 1, threads: 0}   (per MPI rank under mpirun)
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>

@@ -5,6 +5,7 @@
 // results given to the wrong seed or point would show). Measured: 8 s CPU per calibrate run, 24 s
 // wall for the serial one on two cores shared with other jobs (load average 10).
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>

@@ -19,6 +19,7 @@
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
 #include "io/yaml_reader.hpp"
+#include "parallel/mpi_world.hpp"
 #include "studies/spread_config.hpp"
 #include "studies/spread_study.hpp"
 
@@ -380,8 +381,10 @@ TEST(SpreadCli, RunsAStudyFileAndRejectsBadInputWithExitCode2) {
 }
 
 // Two MPI ranks share the cases (seeds 1 and 2) and give the serial run's summary. Debian's Open
-// MPI is installed by scripts/install-deps.sh; without mpirun on the PATH there is nothing to test.
+// MPI is installed by scripts/install-deps.sh; in a build without MPI, or without mpirun on the
+// PATH, there is nothing to test.
 TEST(SpreadMpi, TwoRanksGiveTheSerialSummary) {
+  if (!pb::parallel::mpi_built()) GTEST_SKIP() << "built without MPI";
   if (run("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not found";
   const fs::path dir = temp_dir("mpi");
   write_text(dir / "micro.yaml", replaced(micro, "seeds: 1}", "seeds: 2}"));
