@@ -127,6 +127,8 @@ TEST(CalibrationSearch, ParallelEvaluationsGiveTheSameResult) {
   for (std::size_t i = 0; i < serial.evaluations.size(); ++i) {
     EXPECT_EQ(serial.evaluations[i].x, parallel.evaluations[i].x);
     EXPECT_EQ(serial.evaluations[i].mean, parallel.evaluations[i].mean);
+    // File numbers are given in point order before a batch runs, not as the threads finish.
+    EXPECT_EQ(serial.evaluations[i].index, parallel.evaluations[i].index);
   }
 }
 
