@@ -38,6 +38,7 @@ add_custom_target(git_revision ALL
 
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(parallel)
 add_subdirectory(studies)
 add_subdirectory(calibration)
 add_subdirectory(apps)
