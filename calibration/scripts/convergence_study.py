@@ -81,6 +81,8 @@ def row(experiment, out, variable, value, overrides):
         r["spread_deg"] = s.get("angle_spread_deg")
         r["height_angle_deg"] = s.get("height_angle_deg")
         r["settle_time_s"] = s.get("settle_time_s", s["simulated_time_s"])
+        r["particles_inserted"] = s.get("particles_inserted")
+        r["apex_height_m"] = s.get("apex_height_m")
     else:
         r["bracket_deg"] = s.get("bracket_deg")
         r["settle_time_s"] = s.get("settle_time_s")
@@ -90,14 +92,15 @@ def row(experiment, out, variable, value, overrides):
 def table(rows, experiment):
     print("\n%s (paper set; preset %s)\n" % (experiment, "data/paper/%s.yaml" % experiment))
     if experiment == "repose":
-        print("| varied | value | angle (deg) | spread of 4 directions | height angle | particles left | settled after (s) | wall (s, 1 thread) |")
-        print("|---|---|---|---|---|---|---|---|")
+        print("| varied | value | angle (deg) | spread of 4 directions | height angle | apex (um) | particles left of cloud | settled after (s) | wall (s, 1 thread) |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for r in rows:
-            print("| %s | %s | %.2f | %s | %s | %d | %.3f%s | %.0f |" % (
+            print("| %s | %s | %.2f | %s | %s | %.0f | %d of %d | %.3f%s | %.0f |" % (
                 r["variable"], r["value"], r["angle_deg"],
                 "%.2f" % r["spread_deg"] if r["spread_deg"] is not None else "-",
                 "%.2f" % r["height_angle_deg"] if r["height_angle_deg"] is not None else "-",
-                r["particles"], r["settle_time_s"], "" if r["settled"] else " (not settled)", r["wall_time_s"]))
+                (r["apex_height_m"] or 0.0) * 1e6, r["particles"], r["particles_inserted"] or 0,
+                r["settle_time_s"], "" if r["settled"] else " (not settled)", r["wall_time_s"]))
     else:
         print("| varied | value | angle (deg) | bracket | particles | settled after (s) | wall (s, 1 thread) |")
         print("|---|---|---|---|---|---|---|")
