@@ -1,6 +1,6 @@
 # PowderBed paper preset: angle of repose by the cloud method (paper section 3) with the paper's
 # calibrated powder on a 0.6 mm base (24 mean diameters; about 2050 particles in the cloud, 1300 stay
-# on the base). About 5 min on one core.
+# on the base). 105 s on 2 cores (measured alone).
 #
 #   powderbed repose data/paper/repose.yaml --out results/repose-paper [--set seed=2]
 #

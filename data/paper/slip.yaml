@@ -1,7 +1,7 @@
 # PowderBed paper preset: slipping angle (paper section 3) of a thin layer of the paper's powder,
 # 4 mean diameters thick (nominal; 3.5 as settled), on a periodic 16 x 16 mean-diameter plate of the
 # powder's material (about 810 particles), by bisection over static inclinations to 0.35 deg.
-# About 4-5 min on one core.
+# 84 s on 2 cores (measured alone; 813 particles run on one thread).
 #
 #   powderbed slip data/paper/slip.yaml --out results/slip-paper [--set seed=2]
 #
