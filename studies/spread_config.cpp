@@ -207,18 +207,27 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
     expected += (k ? ", " : "") + std::string(material_keys[k]);
   expected += ")";
   std::vector<std::string> keys;
-  for (const auto& [key, value] : j["parameters"].items()) {
-    if (std::find(std::begin(material_keys), std::end(material_keys), key) == std::end(material_keys))
-      throw InputError(Location{path, "parameters." + key, 0}, expected, "'" + key + "'");
-    // `powderbed calibrate` writes {"value": x, "std": ..., "lower": ..., "upper": ...}; a bare
-    // number is accepted too (a hand-written set).
-    const nlohmann::json& v = value.is_object() && value.contains("value") ? value["value"] : value;
-    if (!v.is_number())
-      throw InputError(Location{path, "parameters." + key, 0}, "a number or {\"value\": number}", value.dump());
-    const std::string assignment = "materials.powder." + key + "=" + io::format_number(v.get<double>());
-    doc.overridden_keys.push_back(io::apply_override(doc.root, assignment, path));
-    keys.push_back(key);
-  }
+  // The fitted parameters, and the ones the calibration held fixed (e.g. mu_r): the study must
+  // run with the set the angles were matched with, not with its own file's values.
+  const auto apply = [&](const std::string& group) {
+    if (!j.contains(group)) return;
+    if (!j[group].is_object())
+      throw InputError(Location{path, group, 0}, "an object of material parameters", j[group].type_name());
+    for (const auto& [key, value] : j[group].items()) {
+      if (std::find(std::begin(material_keys), std::end(material_keys), key) == std::end(material_keys))
+        throw InputError(Location{path, group + "." + key, 0}, expected, "'" + key + "'");
+      // `powderbed calibrate` writes {"value": x, "std": ..., "lower": ..., "upper": ...}; a bare
+      // number is accepted too (a hand-written set, or a fixed parameter).
+      const nlohmann::json& v = value.is_object() && value.contains("value") ? value["value"] : value;
+      if (!v.is_number())
+        throw InputError(Location{path, group + "." + key, 0}, "a number or {\"value\": number}", value.dump());
+      const std::string assignment = "materials.powder." + key + "=" + io::format_number(v.get<double>());
+      doc.overridden_keys.push_back(io::apply_override(doc.root, assignment, path));
+      keys.push_back(key);
+    }
+  };
+  apply("parameters");
+  apply("fixed_parameters");
   return keys;
 }
 

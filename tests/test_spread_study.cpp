@@ -193,6 +193,12 @@ TEST(SpreadConfig, CalibrationParametersSetThePowderAndTheWallsThatShareIt) {
              R"({"parameters": {"sliding_friction": {"value": 0.45, "std": 0.02, "lower": 0.1, "upper": 1.0}}})");
   const SpreadConfig fitted = load_spread_config((dir / "micro.yaml").string(), {}, dir.string());
   EXPECT_DOUBLE_EQ(fitted.powder.sliding_friction, 0.45);
+  // The parameters the calibration held fixed are the study's too.
+  write_text(dir / "summary.json",
+             R"({"parameters": {"sliding_friction": {"value": 0.45}}, "fixed_parameters": {"rolling_friction": 0.07}})");
+  const SpreadConfig with_fixed = load_spread_config((dir / "micro.yaml").string(), {}, dir.string());
+  EXPECT_DOUBLE_EQ(with_fixed.powder.rolling_friction, 0.07);
+  EXPECT_DOUBLE_EQ(with_fixed.powder.sliding_friction, 0.45);
   write_text(dir / "summary.json", R"({"parameters": {"sliding_friction": {"std": 0.02}}})");
   EXPECT_THROW(load_spread_config((dir / "micro.yaml").string(), {}, dir.string()), pb::io::InputError);
 
