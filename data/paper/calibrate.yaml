@@ -1,15 +1,21 @@
 # PowderBed: the paper's calibration (section 3) of mu_s and k against the measured angle of
 # repose (28.7 deg) and slipping angle (41.6 deg), started far from the paper's result
-# (mu_s 0.7, k 9e4 J/m3) at mu_s 0.3, k 2e4. Expensive: every evaluation runs both paper-size
-# experiments for each seed (hours on a workstation); use several machines or --parallel.
+# (mu_s 0.7, k 9e4 J/m3) at mu_s 0.3, k 2e4. Each evaluation runs both paper presets for each seed
+# (about 3.2 min per seed on 2 cores); use --parallel, or several machines with mpirun.
 #
 #   powderbed calibrate data/paper/calibrate.yaml --out results/calibrate-paper
+#
+# Measured 2026-12-15 with --set "seeds=[1]": 13 evaluations, 32 min on 2 cores; the targets are
+# not both reachable inside these bounds (docs/calibration.md, "The paper calibration").
 description: >-
   Surrogate search over the paper's bounds from a 3 x 3 design (as the paper's grid) plus the far
   start point; two seeds per evaluation give the replicate spread.
 
 experiments:
-  repose: {file: repose.yaml}   # data/paper/repose.yaml (the experiments' paper presets)
+  # The repose angle is read as the lab read it, atan(H / R) (the paper's eq. 9): at the
+  # low-friction, cohesionless corner of the bounds the 0.6 mm pile is too flat for the five-point
+  # fit, and an angle that cannot be read would stop the calibration.
+  repose: {file: repose.yaml, set: [extractor.angle=height]}   # data/paper/repose.yaml
   slip: {file: slip.yaml}
 
 targets:
