@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "support/files.hpp"
 #include "io/json_writer.hpp"
 #include "parallel/mpi_world.hpp"
 
@@ -30,12 +31,7 @@ int run(const std::string& command) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using pbtest::read_text;
 
 // The quick calibration, shrunk: 2 x 1 grid plus the start point as the first batch (3 points),
 // then one surrogate proposal that depends on all three results; seeds 1 and 2, so that one point

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "support/files.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/json_writer.hpp"
 
@@ -50,12 +51,7 @@ insert:
     material: powder
 )";
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using pbtest::read_text;
 
 // The raw doubles of one dataset.
 std::vector<double> read_doubles(hid_t file, const std::string& name) {

@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "support/files.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/json_writer.hpp"
 #include "io/scene.hpp"
@@ -45,12 +46,7 @@ insert:
     material: powder
 )";
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using pbtest::read_text;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;

@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "support/files.hpp"
 #include "apps/pipeline_command.hpp"
 #include "apps/report_command.hpp"
 #include "calibration/calibrate_config.hpp"
@@ -26,12 +27,7 @@ using nlohmann::json;
 
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using pbtest::read_text;
 
 int count_lines(const std::string& text) {
   int n = 0;

@@ -15,6 +15,7 @@
 #include <regex>
 #include <sstream>
 
+#include "support/files.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
@@ -70,12 +71,7 @@ fs::path temp_dir(const std::string& name) {
 
 void write_text(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using pbtest::read_text;
 
 SpreadConfig parse(const std::string& text, const std::vector<std::string>& sets = {}) {
   pb::io::YamlDocument doc = pb::io::parse_yaml_text(text, "micro.yaml");
