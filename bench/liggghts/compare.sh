@@ -10,7 +10,7 @@
 # results/liggghts-compare.json. Speeds are particle-steps per wall-clock second of the timed loop;
 # the CPU seconds of each whole process (both cases, setup included) are reported too, a figure
 # less sensitive to the other jobs on a shared machine. Builds nothing: it uses the existing
-# build/powderbed and installs Debian's liggghts (and openmpi-bin for mpirun) with apt-get only if
+# build/powderbed (or --powderbed PATH) and installs Debian's liggghts (and openmpi-bin for mpirun) with apt-get only if
 # they are missing.
 #
 # usage: bench/liggghts/compare.sh [--repeats N] [--steps N] [--powderbed PATH] [--json PATH]
@@ -73,8 +73,16 @@ if [ "$idle" = passive ]; then
 fi
 
 # --- the settled bed: PowderBed's bench cache, settled once if missing -------------------------
+# Its name ends in the fingerprint of the geometry it was settled in (apps/cmd_bench.cpp):
+# settled-4500-seed1-dt40000ps-HASH.bin. The walls written here are geometry.py's, so the binary
+# must use the cache with geometry.py's fingerprint.
 cache_dir="$(dirname "$(readlink -f "$powderbed")")/bench-cache"
-cache="$cache_dir/settled-4500-seed1-dt40000ps.bin"
+cache_name="$(python3 "$here/geometry.py" cache-name --particles 4500 --seed 1 --dt 4e-8)"
+cache="$cache_dir/$cache_name"
+if ! python3 "$here/geometry.py" check "$root/studies/spreading_geometry.hpp"; then
+  echo "compare.sh: warning: bench/liggghts/geometry.py differs from studies/spreading_geometry.hpp" \
+       "(update geometry.py); going on only if $powderbed was built with geometry.py's geometry" >&2
+fi
 if [ -n "$keep" ]; then
   mkdir -p "$keep" && work="$(cd "$keep" && pwd)"
   rm -rf "$work"/liggghts-* "$work"/ours-*
@@ -82,9 +90,16 @@ else
   work="$(mktemp -d)"
   trap 'rm -rf "$work"' EXIT
 fi
-if [ ! -f "$cache" ]; then
-  echo "compare.sh: no settled bed in $cache: settling it once with powderbed bench (minutes)"
-  "$powderbed" bench --steps 200 --repeats 1 --threads 1 --cache "$cache_dir" --json "$work/settle.json"
+# Ask the binary which cache it uses (a 1-step bench; it settles the bed first if it is missing).
+[ -f "$cache" ] || echo "compare.sh: no settled bed $cache yet: powderbed bench settles it (minutes)"
+"$powderbed" bench --steps 1 --repeats 1 --threads 1 --cache "$cache_dir" \
+    --json "$work/probe.json" > "$work/probe.txt" || { cat "$work/probe.txt"; exit 1; }
+used="$(sed -n 's/^bench: settled bed from cache \(.*\)$/\1/p; s/^bench: settling .*(cached in \(.*\))$/\1/p' \
+        "$work/probe.txt" | head -1)"
+if [ "$(basename "$used")" != "$cache_name" ] || [ ! -f "$cache" ]; then
+  echo "compare.sh: $powderbed uses the settled bed ${used:-?}, not $cache_name: its geometry" \
+       "(or powder) is not bench/liggghts/geometry.py's; update geometry.py or use another build" >&2
+  exit 1
 fi
 python3 "$here/export_settled.py" "$cache" "$work/settled.data"
 python3 "$here/make_meshes.py" "$work" >/dev/null
@@ -110,11 +125,14 @@ meta = {
   "liggghts": "$lig_version",
   "mpirun": sh("mpirun --version | head -1"),
   "settled_bed": "$cache",
+  "geometry_fingerprint": "$(python3 "$here/geometry.py" fingerprint)",
   "particles": int(open("$work/settled.data").read().split("\n")[2].split()[0]),
   "steps": $steps, "timestep_s": 4e-8, "blade_speed_m_s": 0.1,
   "repeats": $repeats, "workers": [1, 2],
   "idle_policy": "$idle", "liggghts_split_2_procs": "$split",
-  "liggghts_mesh": "make_meshes.py, 16 facets per fillet quarter circle",
+  "liggghts_walls": "make_meshes.py: planes and the tables' rounded edges as primitive walls "
+                    "(zplane, xplane, ycylinder), flat faces and the blade as STL meshes, the "
+                    "blade's rounded edges 32 facets per quarter circle",
 }
 json.dump(meta, open(sys.argv[1], "w"), indent=2)
 EOF
@@ -125,7 +143,7 @@ run_liggghts() {  # CASE BLADE_SPEED PROCS REPEAT
   local dir="$work/liggghts-$1-np$3-r$4" ysplit=0
   [ "$split" = y ] && ysplit=1
   mkdir -p "$dir"
-  ln -sf "$work"/*.stl "$work/settled.data" "$dir/"
+  ln -sf "$work"/*.stl "$work/walls.in" "$work/settled.data" "$dir/"
   cut -d' ' -f1 /proc/loadavg > "$dir/load.txt"
   ( cd "$dir" && { time "${mpi[@]}" -np "$3" liggghts -in "$here/bench.in" -log log.lammps \
       -var blade "$2" -var steps "$steps" -var oracle "$here/oracle" -var ysplit "$ysplit" \

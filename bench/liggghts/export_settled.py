@@ -1,21 +1,31 @@
 #!/usr/bin/env python3
 """Converts the settled bed cached by `powderbed bench` into a LIGGGHTS data file.
 
-usage: export_settled.py CACHE.bin OUT.data [--density 9187]
+usage: export_settled.py CACHE.bin OUT.data [--density 9187] [--any-geometry]
 
 The cache (apps/cmd_bench.cpp, save_state) is: uint64 n, then n positions, n velocities, n angular
 velocities (each 3 little-endian doubles, m, m/s, rad/s) and n diameters (doubles, m). The data file
 is atom_style granular (like bench/liggghts/oracle/*.data): the Atoms section is
 `id type diameter density x y z`, the Velocities section `id vx vy vz omegax omegay omegaz`.
-The box is the bench domain of studies/spreading_geometry.cpp: x [0, 3250] um, y [0, 175] um
-(periodic; positions are wrapped into it), z [-25, 1125] um.
+The box is the bench domain of studies/spreading_geometry.cpp (geometry.py): x [0, 3250] um,
+y [0, 175] um (periodic; positions are wrapped into it), z [-25, 1125] um.
+
+The cache's name ends in the fingerprint of the geometry and powder it was settled in
+(settled-N-seedS-dtTps-HASH.bin, apps/cmd_bench.cpp). A file whose HASH is not geometry.py's (or
+an old cache without one) holds a bed settled in another geometry, which would start overlapping
+or hanging above the walls here: it is refused unless --any-geometry is given.
 """
+import os
+import re
 import struct
 import sys
 
-X_LO, X_HI = 0.0, 3250e-6
-Y_LO, Y_HI = 0.0, 175e-6
-Z_LO, Z_HI = -25e-6, 1125e-6
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import geometry  # noqa: E402
+
+_LAYOUT = geometry.Layout()
+X_LO, Y_LO, Z_LO = _LAYOUT.domain_min
+X_HI, Y_HI, Z_HI = _LAYOUT.domain_max
 
 
 def read_cache(path):
@@ -45,8 +55,16 @@ def main():
         k = args.index("--density")
         density = float(args[k + 1])
         del args[k:k + 2]
+    any_geometry = "--any-geometry" in args
+    if any_geometry:
+        args.remove("--any-geometry")
     if len(args) != 2:
         sys.exit(__doc__)
+    m = re.search(r"-([0-9a-f]{16})\.bin$", os.path.basename(args[0]))
+    expected = geometry.fingerprint()
+    if not any_geometry and (not m or m[1] != expected):
+        sys.exit(f"{args[0]}: not a bed settled in this geometry (its name should end in "
+                 f"-{expected}.bin, geometry.py's fingerprint; see --any-geometry)")
     pos, vel, spin, diam = read_cache(args[0])
     n = len(pos)
     ly = Y_HI - Y_LO

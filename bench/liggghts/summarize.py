@@ -4,8 +4,11 @@
 usage: summarize.py WORKDIR OUT.json
 
 WORKDIR holds meta.json (written by compare.sh), ours-R-tT.json (`powderbed bench --json` of repeat
-R with T threads) with ours-R-tT.time (bash `time`: real user sys) and liggghts-CASE-npP-rR/ folders (screen.txt, time.txt, pairs.local, mesh.local, atoms.dump of
-one LIGGGHTS run). Speeds are particle-steps per wall second; a case's figure is the median over
+R with T threads; only its JSON is read, not the table it prints, whose columns differ between
+builds) with ours-R-tT.time (bash `time`: real user sys) and liggghts-CASE-npP-rR/ folders
+(screen.txt, time.txt, pairs.local, mesh.local, atoms.dump of one LIGGGHTS run). The contacts of
+each LIGGGHTS run at step 0 and at its last step are compared with PowderBed's count on the same
+positions (contacts.py). Speeds are particle-steps per wall second; a case's figure is the median over
 the repeats; the ratio is ours / LIGGGHTS (above 1: PowderBed is faster). CPU seconds: the whole
 process (setup included) of both cases together, per worker count, median over the repeats.
 """
@@ -22,18 +25,7 @@ import contacts  # noqa: E402
 LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 
 
-def last_entries(path):
-    """Entries of the last snapshot of a LIGGGHTS local dump."""
-    n = None
-    with open(path) as f:
-        lines = f.read().splitlines()
-    for k, line in enumerate(lines):
-        if line.startswith("ITEM: NUMBER OF ENTRIES"):
-            n = int(lines[k + 1])
-    return n
-
-
-def liggghts_run(folder, blade_dx):
+def liggghts_run(folder, blade_speed, dt):
     text = open(os.path.join(folder, "screen.txt")).read()
     m = LOOP.search(text)
     if not m:
@@ -48,14 +40,22 @@ def liggghts_run(folder, blade_dx):
     lf = os.path.join(folder, "load.txt")
     if os.path.exists(lf):
         run["load_average_1min"] = float(open(lf).read().split()[0])
-    pairs = last_entries(os.path.join(folder, "pairs.local"))
-    mesh = last_entries(os.path.join(folder, "mesh.local"))
-    state = contacts.read_state(os.path.join(folder, "atoms.dump"))
-    exact = contacts.count(state, blade_dx)
-    planes = exact["walls"]["reservoir_floor"] + exact["walls"]["rear_wall"]
-    run["contacts"] = {"pairs": pairs, "mesh_walls": mesh, "plane_walls": planes,
-                       "per_particle": (2.0 * pairs + mesh + planes) / max(1, atoms),
-                       "exact_geometry_per_particle": exact["contacts_per_particle"]}
+    # contacts at step 0 and at the last step, LIGGGHTS' and PowderBed's exact count on the same
+    # positions (contacts.py --run)
+    rows = contacts.compare_run(folder, blade_speed, dt)
+
+    def brief(row):
+        lig, ex = row["liggghts"], row["exact"]
+        return {"step": row["step"],
+                "liggghts": {"pairs": lig["pairs"], "walls": lig["walls"],
+                             "extra_wall_entries": sum(lig["extra_wall_entries"].values()),
+                             "per_particle": lig["contacts_per_particle"]},
+                "exact": {"pairs": ex["pairs"], "walls": ex["walls"],
+                          "per_particle": ex["contacts_per_particle"]}}
+
+    run["contacts"] = {"per_particle": rows[-1]["liggghts"]["contacts_per_particle"],
+                       "exact_geometry_per_particle": rows[-1]["exact"]["contacts_per_particle"],
+                       "start": brief(rows[0]), "end": brief(rows[-1])}
     return run
 
 
@@ -77,17 +77,19 @@ def main():
             real, user, sys_ = (float(x) for x in open(tf).read().split()[:3])
             ours_cpu.setdefault(threads.pop(), []).append(user + sys_)
         for c in doc["cases"]:
+            # the keys every `powderbed bench --json` writes (newer builds may add others)
             ours.setdefault((c["case"], c["threads"]), []).append(
                 {"wall_s": c["wall_s"], "particle_steps_per_s": c["particle_steps_per_s"],
-                 "particles": c["particles"], "contacts_per_particle": c["contacts_per_particle"]})
+                 "particles": c.get("particles"),
+                 "contacts_per_particle": c.get("contacts_per_particle")})
     lig = {}
     for folder in sorted(glob.glob(os.path.join(work, "liggghts-*"))):
         m = re.match(r"liggghts-(\w+)-np(\d+)-r(\d+)$", os.path.basename(folder))
         if not m:
             continue
         case, procs = m[1], int(m[2])
-        dx = speed * steps * dt if case == "blade_100mm" else 0.0
-        lig.setdefault((case, procs), []).append(liggghts_run(folder, dx))
+        v = speed if case == "blade_100mm" else 0.0
+        lig.setdefault((case, procs), []).append(liggghts_run(folder, v, dt))
         lig[(case, procs)][-1]["repeat"] = int(m[3])
     lig_cpu = {}  # procs -> [CPU s of the bed and the blade processes of one repeat together]
     for procs in meta["workers"]:
@@ -163,6 +165,17 @@ def main():
             print(f"  {r['workers']} thread(s)/proc(s): PowderBed {fmt(r['powderbed_cpu_s'], '7.1f')} s, "
                   f"LIGGGHTS {fmt(r['liggghts_cpu_s'], '7.1f')} s, "
                   f"ratio {fmt(r.get('ratio_liggghts_over_ours'), '5.2f')}")
+    print("\nLIGGGHTS' contacts (pairs + per wall, once per particle and wall) against PowderBed's exact"
+          " count on the same positions, last repeat:")
+    for (case, procs), runs in sorted(lig.items()):
+        for end in ("start", "end"):
+            c = runs[-1]["contacts"][end]
+            l, e = c["liggghts"], c["exact"]
+            same = l["pairs"] == e["pairs"] and l["walls"] == e["walls"]
+            walls = " ".join(f"{k} {l['walls'][k]}/{e['walls'][k]}" for k in e["walls"] if e["walls"][k]
+                             or l["walls"][k])
+            print(f"  {case:<12} np{procs} step {c['step']:>6}: pairs {l['pairs']}/{e['pairs']}, {walls}"
+                  f"{'' if same else '  (differ)'}; extra wall entries {l['extra_wall_entries']}")
     print(f"\nwrote {out}")
 
 
