@@ -11,11 +11,22 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
-option(POWDERBED_NATIVE "Compile for the host CPU (-march=native)" OFF)
+option(POWDERBED_NATIVE "Compile for the host CPU (-march=native, 512-bit vectors where the CPU has them)" ON)
 option(POWDERBED_BUILD_TESTS "Build the GoogleTest suite" ON)
+set(POWDERBED_CODE_FLAGS "")
 if(POWDERBED_NATIVE)
-  add_compile_options(-march=native)
+  list(APPEND POWDERBED_CODE_FLAGS -march=native -mprefer-vector-width=512)
 endif()
+# Reproducible to the bit on every x86-64 build, native or not: no fused multiply-add contraction
+# (scalar and vector code then round alike), and Eigen's own SSE code for 3-vectors is off, so that
+# the compiler can vectorise the contact loop across contacts (docs/performance.md).
+list(APPEND POWDERBED_CODE_FLAGS -ffp-contract=off -DEIGEN_DONT_VECTORIZE)
+add_compile_options(${POWDERBED_CODE_FLAGS})
+# Written into bench results, so that timings say what they were built with.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _build_type)
+list(JOIN POWDERBED_CODE_FLAGS " " _code_flags)
+set(POWDERBED_COMPILE_FLAGS
+    "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_CXX_FLAGS_${_build_type}} ${_code_flags}")
 add_compile_options(-Wall -Wextra)
 # sqrt without errno lets the compiler inline it; no other floating-point semantics change.
 add_compile_options(-fno-math-errno)

@@ -9,6 +9,9 @@ if(TARGET powderbed_studies)
   target_link_libraries(powderbed_app_lib PUBLIC powderbed_studies)
 endif()
 
+set_property(SOURCE cmd_bench.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             "POWDERBED_COMPILE_FLAGS=\"${POWDERBED_COMPILE_FLAGS}\"")
+
 add_executable(powderbed main.cpp)
 target_link_libraries(powderbed PRIVATE powderbed_app_lib)
 set_target_properties(powderbed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

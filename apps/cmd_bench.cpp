@@ -2,7 +2,12 @@
 // Builds the Table 1 geometry, fills it with 4500 particles of the paper's distribution and
 // settles them once (cached beside the executable), then times N steps at dt 4e-8 s of
 // (a) the settled bed at rest and (b) the blade moving at 100 mm/s, for each thread count.
+// --replicas K lays K copies of the settled bed side by side along the periodic width (a bed K
+// times as wide, with the same packing and contacts), to time and size large beds.
+// Each run ends with a fingerprint of the final state: equal fingerprints mean bit-identical
+// trajectories (across thread counts, or before and after a change to the engine).
 #include <omp.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -14,6 +19,7 @@
 
 #include "apps/commands.hpp"
 #include "core/simulation.hpp"
+#include "io/version.hpp"
 #include "studies/bed_fill.hpp"
 #include "studies/spreading_geometry.hpp"
 
@@ -30,6 +36,7 @@ struct BenchOptions {
   double timestep = 4e-8;
   double blade_speed = 0.1;
   std::uint64_t seed = 1;
+  int replicas = 1;
   std::string json_path = "results/bench.json";
   std::string cache_dir;
 };
@@ -137,14 +144,37 @@ struct Timing {
   double particle_steps_per_s = 0.0;
   double contacts_per_particle = 0.0;
   std::size_t particles = 0;
+  double bytes_per_particle = 0.0;
+  std::string fingerprint;
 };
+
+// FNV-1a over the bits of every particle's id, position, velocity and spin.
+std::string state_fingerprint(const Particles& p) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, std::size_t bytes) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    mix(&p.id[i], sizeof p.id[i]);
+    mix(p.position[i].data(), sizeof(Vec3));
+    mix(p.velocity[i].data(), sizeof(Vec3));
+    mix(p.angular_velocity[i].data(), sizeof(Vec3));
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return hex;
+}
 
 Timing time_case(const BenchOptions& o, const studies::SpreadingLayout& layout, const SavedState& s,
                  bool blade_moving, int threads) {
   omp_set_num_threads(threads);
   Simulation sim = make_bed(o, layout);
-  for (std::size_t i = 0; i < s.position.size(); ++i)
-    sim.add_particle(s.position[i], s.diameter[i], 0, s.velocity[i], s.spin[i]);
+  const double width = studies::SpreadingGeometry{}.width_y;  // of the cached bed
+  for (int copy = 0; copy < o.replicas; ++copy)
+    for (std::size_t i = 0; i < s.position.size(); ++i)
+      sim.add_particle(s.position[i] + Vec3(0.0, copy * width, 0.0), s.diameter[i], 0, s.velocity[i],
+                       s.spin[i]);
   if (blade_moving) sim.set_wall_velocity(layout.blade, Vec3(o.blade_speed, 0.0, 0.0));
   sim.prepare();
   const auto t0 = std::chrono::steady_clock::now();
@@ -155,7 +185,28 @@ Timing time_case(const BenchOptions& o, const studies::SpreadingLayout& layout, 
   t.particle_steps_per_s = static_cast<double>(t.particles) * o.steps / t.wall_s;
   t.contacts_per_particle =
       (2.0 * sim.contact_count() + sim.wall_contact_count()) / std::max<std::size_t>(1, t.particles);
+  t.bytes_per_particle = static_cast<double>(sim.memory_bytes()) / std::max<std::size_t>(1, t.particles);
+  t.fingerprint = state_fingerprint(sim.particles());
   return t;
+}
+
+double peak_rss_bytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return 1024.0 * static_cast<double>(u.ru_maxrss);  // Linux reports KiB
+}
+
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown";
+}
+
+double load_average() {
+  double load = -1.0;
+  std::ifstream("/proc/loadavg") >> load;
+  return load;
 }
 
 double median(std::vector<double> v) {
@@ -166,11 +217,13 @@ double median(std::vector<double> v) {
 
 void run_bench(BenchOptions o) {
   if (o.cache_dir.empty()) o.cache_dir = (fs::canonical("/proc/self/exe").parent_path() / "bench-cache").string();
-  const auto layout = studies::build_spreading_layout(studies::SpreadingGeometry{}, 0);
-  const SavedState state = settled_bed(o, layout);
+  const SavedState state = settled_bed(o, studies::build_spreading_layout(studies::SpreadingGeometry{}, 0));
+  studies::SpreadingGeometry wide;
+  wide.width_y *= o.replicas;
+  const auto layout = studies::build_spreading_layout(wide, 0);
   nlohmann::json cases = nlohmann::json::array();
-  std::printf("%-12s %8s %8s %8s %12s %16s %10s\n", "case", "threads", "particles", "steps", "wall_s",
-              "particle_steps/s", "contacts/p");
+  std::printf("%-12s %8s %9s %8s %10s %16s %10s %8s %16s\n", "case", "threads", "particles", "steps",
+              "wall_s", "particle_steps/s", "contacts/p", "bytes/p", "final state");
   for (bool blade : {false, true}) {
     for (int threads : o.threads) {
       std::vector<double> walls, speeds;
@@ -181,8 +234,9 @@ void run_bench(BenchOptions o) {
         speeds.push_back(last.particle_steps_per_s);
       }
       const char* name = blade ? "blade_100mm" : "bed_at_rest";
-      std::printf("%-12s %8d %8zu %8ld %12.3f %16.4g %10.2f\n", name, threads, last.particles,
-                  static_cast<long>(o.steps), median(walls), median(speeds), last.contacts_per_particle);
+      std::printf("%-12s %8d %9zu %8ld %10.3f %16.4g %10.2f %8.0f %16s\n", name, threads, last.particles,
+                  static_cast<long>(o.steps), median(walls), median(speeds), last.contacts_per_particle,
+                  last.bytes_per_particle, last.fingerprint.c_str());
       cases.push_back({{"case", name},
                        {"threads", threads},
                        {"particles", last.particles},
@@ -193,13 +247,23 @@ void run_bench(BenchOptions o) {
                        {"wall_s", median(walls)},
                        {"particle_steps_per_s_runs", speeds},
                        {"particle_steps_per_s", median(speeds)},
-                       {"contacts_per_particle", last.contacts_per_particle}});
+                       {"contacts_per_particle", last.contacts_per_particle},
+                       {"bytes_per_particle", last.bytes_per_particle},
+                       {"final_state_fingerprint", last.fingerprint}});
     }
   }
   nlohmann::json doc = {{"benchmark", "paper spreading bed (Table 1)"},
                         {"blade_speed_m_s", o.blade_speed},
                         {"seed", o.seed},
+                        {"replicas_along_width", o.replicas},
+                        {"version", version()},
+                        {"git_revision", git_revision()},
+                        {"compiler_flags", POWDERBED_COMPILE_FLAGS},
+                        {"cpu", cpu_model()},
+                        {"load_average_1min_at_end", load_average()},
+                        {"peak_rss_bytes", peak_rss_bytes()},
                         {"cases", cases}};
+  std::printf("peak resident memory %.1f MiB\n", peak_rss_bytes() / (1024.0 * 1024.0));
   if (!o.json_path.empty()) {
     const fs::path p(o.json_path);
     if (p.has_parent_path()) fs::create_directories(p.parent_path());
@@ -220,6 +284,10 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--threads", opts->threads, "Thread counts to time")->capture_default_str();
   cmd->add_option("--repeats", opts->repeats, "Runs per case (the median is reported)")->capture_default_str();
   cmd->add_option("--seed", opts->seed, "Seed of the fill")->capture_default_str();
+  cmd->add_option("--replicas", opts->replicas,
+                  "Copies of the settled bed side by side along the periodic width (a wider bed)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   cmd->add_option("--json", opts->json_path, "Where to write the JSON results")->capture_default_str();
   cmd->add_option("--cache", opts->cache_dir, "Folder for the cached settled bed (default: beside the executable)");
   cmd->callback([opts] { run_bench(*opts); });

@@ -10,6 +10,11 @@
 
 namespace pb {
 
+// a x b, written out: inlined and vectorisable across contacts, unlike Eigen's cross().
+[[gnu::always_inline]] inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return Vec3(a.y() * b.z() - a.z() * b.y(), a.z() * b.x() - a.x() * b.z(), a.x() * b.y() - a.y() * b.x());
+}
+
 // ---- Geometry and kinematics of one contact, computed once per contact per step. ----
 struct ContactGeometry {
   Vec3 normal;                  // unit, from j (or the wall) towards i
@@ -38,8 +43,8 @@ inline double lens_area(double distance, double radius_i, double radius_j) {
 // Cohesion area for the given model. pair: sjkr exact lens, sjkr2 4 pi R* delta.
 inline double pair_cohesion_area(CohesionModel model, double distance, double radius_i,
                                  double radius_j, double effective_radius, double overlap) {
-  if (model == CohesionModel::sjkr) return lens_area(distance, radius_i, radius_j);
-  return 4.0 * std::numbers::pi * effective_radius * overlap;
+  return model == CohesionModel::sjkr ? lens_area(distance, radius_i, radius_j)
+                                      : 4.0 * std::numbers::pi * effective_radius * overlap;
 }
 
 // Wall: sjkr pi (2 R delta - delta^2) (the spherical cap cut by the plane), sjkr2 2 pi R delta.
@@ -95,16 +100,15 @@ inline TangentialContact tangential_history(const Vec3& spring, const Vec3& slip
                                             double damping, double friction_limit) {
   Vec3 xi = spring + slip_velocity * dt;
   xi -= xi.dot(normal) * normal;  // onto the current tangent plane; length not restored
-  TangentialContact out;
-  out.force = -stiffness * xi;
+  // Sliding: cap at mu |F_n|, no damping, spring reset to the capped force. Written as selects,
+  // not branches, so that the force loop vectorises across contacts.
   const double elastic_squared = stiffness * stiffness * xi.squaredNorm();
-  if (elastic_squared > friction_limit * friction_limit) {
-    // Sliding: cap at mu |F_n|, no damping, spring reset to the capped force.
-    out.force *= friction_limit / std::sqrt(elastic_squared);
-    xi = -out.force / stiffness;
-  } else {
-    out.force -= damping * slip_velocity;
-  }
+  const bool sliding = elastic_squared > friction_limit * friction_limit;
+  const double cap = sliding ? friction_limit / std::sqrt(elastic_squared) : 1.0;
+  const double slip_damping = sliding ? 0.0 : damping;
+  TangentialContact out;
+  out.force = (-stiffness * xi) * cap - slip_damping * slip_velocity;
+  xi = sliding ? Vec3(-out.force / stiffness) : xi;
   out.spring = xi;
   return out;
 }
@@ -113,9 +117,10 @@ inline TangentialContact tangential_history(const Vec3& spring, const Vec3& slip
 inline Vec3 cdt_rolling_torque(const Vec3& relative_spin, const Vec3& normal, double rolling_friction,
                                double elastic_normal_force, double effective_radius) {
   const double spin_magnitude = relative_spin.norm();
-  if (!(spin_magnitude > 0.0) || rolling_friction == 0.0) return Vec3::Zero();
-  Vec3 torque = (rolling_friction * elastic_normal_force * effective_radius / spin_magnitude) *
-                relative_spin;
+  const bool rolls = spin_magnitude > 0.0 && rolling_friction != 0.0;  // a select, not a branch
+  const double scale =
+      rolls ? rolling_friction * elastic_normal_force * effective_radius / spin_magnitude : 0.0;
+  Vec3 torque = scale * relative_spin;
   torque -= torque.dot(normal) * normal;  // no torsion component
   return torque;
 }
@@ -141,7 +146,7 @@ struct ContactResult {
 
   const Vec3 tangential_velocity = kin.relative_velocity - normal_velocity * n;
   const Vec3 slip_velocity =
-      tangential_velocity + n.cross(g.lever_i * kin.spin_i + g.lever_j * kin.spin_j);
+      tangential_velocity + cross(n, g.lever_i * kin.spin_i + g.lever_j * kin.spin_j);
   const TangentialContact tangential =
       tangential_history(spring, slip_velocity, n, dt, normal.tangential_stiffness,
                          normal.tangential_damping, p.sliding_friction * std::abs(normal.force));
@@ -152,7 +157,7 @@ struct ContactResult {
   ContactResult out;
   out.normal_force = normal.force + cohesion;
   out.force_on_i = out.normal_force * n + tangential.force;
-  const Vec3 n_cross_ft = n.cross(tangential.force);
+  const Vec3 n_cross_ft = cross(n, tangential.force);
   out.torque_on_i = -g.lever_i * n_cross_ft - rolling;
   out.torque_on_j = -g.lever_j * n_cross_ft + rolling;
   out.spring = tangential.spring;

@@ -16,6 +16,17 @@ int CellGrid::cell_of(const Vec3& x) const {
   return (c[2] * cells[1] + c[1]) * cells[0] + c[0];
 }
 
+void fill_pair_constants(const Particles& P, ContactLists& L) {
+  L.pair_constants.resize(L.pair_partner.size());
+  const std::size_t n = L.pair_begin.empty() ? 0 : L.pair_begin.size() - 1;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t p = L.pair_begin[i]; p < L.pair_begin[i + 1]; ++p) {
+      const std::uint32_t j = L.pair_partner[p];
+      L.pair_constants[p] = {P.radius[i] * P.radius[j] / (P.radius[i] + P.radius[j]),
+                             P.mass[i] * P.mass[j] / (P.mass[i] + P.mass[j])};
+    }
+}
+
 int short_periodic_axis(const Domain& domain, double largest_radius, double skin) {
   const double cell = neighbour_cell_size(largest_radius, skin);
   const Vec3 L = domain.length();
@@ -188,6 +199,7 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
     out.pair_spring.insert(out.pair_spring.end(), springs[t].begin(), springs[t].end());
     out.pair_touching.insert(out.pair_touching.end(), touching[t].begin(), touching[t].end());
   }
+  fill_pair_constants(P, out);
   out.pair_force.assign(n_pairs, Vec3::Zero());
   out.pair_partner_torque.assign(n_pairs, Vec3::Zero());
 

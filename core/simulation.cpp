@@ -230,4 +230,24 @@ std::size_t Simulation::wall_contact_count() const {
       std::count(lists_.wall_touching.begin(), lists_.wall_touching.end(), std::uint8_t{1}));
 }
 
+namespace {
+template <class T>
+std::size_t bytes_of(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+}  // namespace
+
+std::size_t Simulation::memory_bytes() const {
+  const Particles& P = particles_;
+  const ContactLists& L = lists_;
+  return bytes_of(P.position) + bytes_of(P.velocity) + bytes_of(P.angular_velocity) +
+         bytes_of(P.force) + bytes_of(P.torque) + bytes_of(P.radius) + bytes_of(P.mass) +
+         bytes_of(P.inverse_mass) + bytes_of(P.inverse_inertia) + bytes_of(P.material) +
+         bytes_of(P.id) + bytes_of(position_at_build_) + bytes_of(L.pair_begin) +
+         bytes_of(L.pair_partner) + bytes_of(L.pair_spring) + bytes_of(L.pair_touching) +
+         bytes_of(L.pair_constants) + bytes_of(L.pair_force) + bytes_of(L.pair_partner_torque) +
+         bytes_of(L.reverse_begin) + bytes_of(L.reverse_pair) + bytes_of(L.wall_begin) +
+         bytes_of(L.wall_id) + bytes_of(L.wall_spring) + bytes_of(L.wall_touching);
+}
+
 }  // namespace pb

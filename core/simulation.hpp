@@ -75,6 +75,8 @@ class Simulation {
   std::int64_t rebuild_count() const { return rebuilds_; }
   std::int64_t removed_count() const { return removed_; }
   const ContactLists& contact_lists() const { return lists_; }
+  // Bytes held by the particle arrays and the contact lists (allocated capacity, not size).
+  std::size_t memory_bytes() const;
 
   // Forces the neighbour lists to be rebuilt before the next force evaluation.
   void request_rebuild() { needs_rebuild_ = true; }
@@ -106,6 +108,7 @@ class Simulation {
   CellGrid grid_;
   std::vector<Vec3> position_at_build_;
   std::vector<Vec3> wall_offset_at_build_;
+  std::vector<Vec3> wall_offsets_now_, wall_velocities_now_;  // scratch of compute_forces
   double time_ = 0.0;
   std::int64_t step_ = 0;
   bool needs_rebuild_ = true;
