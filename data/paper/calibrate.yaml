@@ -5,8 +5,10 @@
 #
 #   powderbed calibrate data/paper/calibrate.yaml --out results/calibrate-paper
 #
-# Measured 2026-12-15 with --set "seeds=[1]": 13 evaluations, 32 min on 2 cores; the targets are
-# not both reachable inside these bounds (docs/calibration.md, "The paper calibration").
+# k's upper bound is 4e5 J/m3, twice the issue's default: with k up to 2e5 the two targets cannot
+# both be met (one seed: 13 evaluations, 32 min). With 4e5 and two seeds, measured 2026-12-15:
+# 11 evaluations, mu_s 0.100 +- 0.051 (at its lower bound), k 2.25e5 +- 6.5e3 J/m3, repose +1.9 %,
+# slip +3.5 % (docs/calibration.md, "The paper calibration").
 description: >-
   Surrogate search over the paper's bounds from a 3 x 3 design (as the paper's grid) plus the far
   start point; two seeds per evaluation give the replicate spread.
@@ -24,7 +26,7 @@ targets:
 
 parameters:
   sliding_friction: {lower: 0.1, upper: 1.0, start: 0.3}
-  cohesion_energy_density: {lower: 0.0, upper: 2.0e5, start: 2.0e4}
+  cohesion_energy_density: {lower: 0.0, upper: 4.0e5, start: 2.0e4}
   rolling_friction: {fixed: 0.15}
 
 seeds: [1, 2]
