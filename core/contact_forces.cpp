@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ranges>
 
 #include "contact_batch.hpp"
 #include "simulation.hpp"
@@ -42,13 +43,11 @@ std::size_t work_split(const std::uint32_t* pair_offsets, const std::uint32_t* w
   auto work = [&](std::size_t i) {
     return static_cast<double>(i) + pair_offsets[i] + (wall_offsets ? 3.0 * wall_offsets[i] : 0.0);
   };
+  if (t >= threads) return n;
   const double target = work(n) * t / threads;
-  std::size_t lo = 0, hi = n;
-  while (lo < hi) {
-    const std::size_t mid = lo + (hi - lo) / 2;
-    if (work(mid) < target) lo = mid + 1; else hi = mid;
-  }
-  return t >= threads ? n : lo;
+  const auto indices = std::views::iota(std::size_t{0}, n);  // work(i) rises with i
+  const auto first = std::ranges::partition_point(indices, [&](std::size_t i) { return work(i) < target; });
+  return static_cast<std::size_t>(first - indices.begin());
 }
 
 struct WorstOverlap {
