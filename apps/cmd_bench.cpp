@@ -146,7 +146,21 @@ struct Timing {
   std::size_t particles = 0;
   double bytes_per_particle = 0.0;
   std::string fingerprint;
+  StepProfile profile;
+  std::int64_t rebuilds = 0;
 };
+
+// Shares of the wall time by phase and the threads' balance in each force pass.
+nlohmann::json profile_json(const StepProfile& p) {
+  const double total = std::max(p.total_s(), 1e-300);
+  return {{"integrate_fraction", p.integrate_s / total},
+          {"rebuild_fraction", p.rebuild_s / total},
+          {"force_fraction", p.force_s / total},
+          {"pair_pass_busy_s_by_thread", p.pair_pass_s},
+          {"gather_pass_busy_s_by_thread", p.gather_pass_s},
+          {"pair_pass_imbalance", StepProfile::imbalance(p.pair_pass_s)},
+          {"gather_pass_imbalance", StepProfile::imbalance(p.gather_pass_s)}};
+}
 
 // FNV-1a over the bits of every particle's id, position, velocity and spin.
 std::string state_fingerprint(const Particles& p) {
@@ -177,6 +191,8 @@ Timing time_case(const BenchOptions& o, const studies::SpreadingLayout& layout, 
                        s.spin[i]);
   if (blade_moving) sim.set_wall_velocity(layout.blade, Vec3(o.blade_speed, 0.0, 0.0));
   sim.prepare();
+  sim.reset_profile();
+  const std::int64_t rebuilds_before = sim.rebuild_count();
   const auto t0 = std::chrono::steady_clock::now();
   sim.run(o.steps);
   Timing t;
@@ -187,6 +203,8 @@ Timing time_case(const BenchOptions& o, const studies::SpreadingLayout& layout, 
       (2.0 * sim.contact_count() + sim.wall_contact_count()) / std::max<std::size_t>(1, t.particles);
   t.bytes_per_particle = static_cast<double>(sim.memory_bytes()) / std::max<std::size_t>(1, t.particles);
   t.fingerprint = state_fingerprint(sim.particles());
+  t.profile = sim.profile();
+  t.rebuilds = sim.rebuild_count() - rebuilds_before;
   return t;
 }
 
@@ -237,6 +255,13 @@ void run_bench(BenchOptions o) {
       std::printf("%-12s %8d %9zu %8ld %10.3f %16.4g %10.2f %8.0f %16s\n", name, threads, last.particles,
                   static_cast<long>(o.steps), median(walls), median(speeds), last.contacts_per_particle,
                   last.bytes_per_particle, last.fingerprint.c_str());
+      const StepProfile& prof = last.profile;
+      const double total = std::max(prof.total_s(), 1e-300);
+      std::printf("  last run: integrate %.1f %%, rebuild %.1f %% (%ld rebuilds), forces %.1f %%; "
+                  "slowest thread / mean: pairs %.3f, gather %.3f\n",
+                  100.0 * prof.integrate_s / total, 100.0 * prof.rebuild_s / total,
+                  static_cast<long>(last.rebuilds), 100.0 * prof.force_s / total,
+                  StepProfile::imbalance(prof.pair_pass_s), StepProfile::imbalance(prof.gather_pass_s));
       cases.push_back({{"case", name},
                        {"threads", threads},
                        {"particles", last.particles},
@@ -249,7 +274,9 @@ void run_bench(BenchOptions o) {
                        {"particle_steps_per_s", median(speeds)},
                        {"contacts_per_particle", last.contacts_per_particle},
                        {"bytes_per_particle", last.bytes_per_particle},
-                       {"final_state_fingerprint", last.fingerprint}});
+                       {"final_state_fingerprint", last.fingerprint},
+                       {"rebuilds", last.rebuilds},
+                       {"profile_of_last_run", profile_json(last.profile)}});
     }
   }
   nlohmann::json doc = {{"benchmark", "paper spreading bed (Table 1)"},

@@ -1,9 +1,11 @@
 // The force pass of one step: every contact's force and torque, gathered per particle in a fixed
 // order (own pairs, pairs as partner, walls, gravity), so results do not depend on thread count.
+// A step that needs no list rebuild runs its integration and both passes in one parallel region.
 #include <omp.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <ranges>
 
 #include "contact_batch.hpp"
@@ -34,213 +36,399 @@ inline ContactKinematics wall_kinematics(const WallProximity& prox, double radiu
   return kin;
 }
 
-// Start of thread t's contiguous share of particles [0, n), split so that each thread gets about
-// the same work: particles plus list entries (pair_offsets), with wall candidates (wall_offsets)
-// counted thrice. A static split by particle count leaves one thread idle at every step where the
-// bed is denser (the bottom of the box sorts first). Results do not depend on the split.
+// First particle of the range that starts at `fraction` of the estimated work of particles
+// [0, n): particles plus list entries (pair_offsets), with wall candidates (wall_offsets) counted
+// thrice. AdaptiveSplit (load_balance.hpp) moves the fractions by measured time.
 std::size_t work_split(const std::uint32_t* pair_offsets, const std::uint32_t* wall_offsets,
-                       std::size_t n, int t, int threads) {
+                       std::size_t n, double fraction) {
   auto work = [&](std::size_t i) {
     return static_cast<double>(i) + pair_offsets[i] + (wall_offsets ? 3.0 * wall_offsets[i] : 0.0);
   };
-  if (t >= threads) return n;
-  const double target = work(n) * t / threads;
+  if (fraction >= 1.0) return n;
+  const double target = work(n) * fraction;
   const auto indices = std::views::iota(std::size_t{0}, n);  // work(i) rises with i
   const auto first = std::ranges::partition_point(indices, [&](std::size_t i) { return work(i) < target; });
   return static_cast<std::size_t>(first - indices.begin());
 }
 
+// The deepest overlap seen, as a fraction of the smaller radius. Ties go to the lower particle
+// ids, so the report does not depend on how the particles were split among threads.
 struct WorstOverlap {
   double ratio = 0.0;
   std::int64_t a = -1, b = -1;
+  bool beats(double r, std::int64_t ia, std::int64_t ib) const {
+    return r > ratio || (r == ratio && r > 0.0 && (ia < a || (ia == a && ib < b)));
+  }
   void offer(double r, std::int64_t ia, std::int64_t ib) {
-    if (r > ratio) { ratio = r; a = ia; b = ib; }
+    if (beats(r, ia, ib)) { ratio = r; a = ia; b = ib; }
   }
   // overlap / radius, divided only when it may be the largest: the margin is far above rounding.
   void offer(double overlap, double radius, std::int64_t ia, std::int64_t ib) {
     if (overlap >= ratio * radius * (1.0 - 1e-9)) offer(overlap / radius, ia, ib);
   }
+  void merge(const WorstOverlap& other) { offer(other.ratio, other.a, other.b); }
 };
 
 }  // namespace
 
-void Simulation::compute_forces(bool update_history, double final_kick) {
-  Particles& P = particles_;
-  ContactLists& L = lists_;
-  const std::size_t n = P.size();
-  const double dt = update_history ? settings_.timestep : 0.0;
-  const Vec3 gravity = settings_.gravity.at(time_);
-  std::vector<Vec3>& wall_offsets = wall_offsets_now_;  // member scratch: no allocation per step
-  std::vector<Vec3>& wall_velocities = wall_velocities_now_;
-  wall_offsets.resize(walls_.size());
-  wall_velocities.resize(walls_.size());
-  for (std::size_t w = 0; w < walls_.size(); ++w) {
-    wall_offsets[w] = wall_offset(w);
-    wall_velocities[w] = walls_[w].motion.velocity_at(time_);
-  }
-  const Domain domain = settings_.domain;
-  // Raw views: the loops below must not reload vector data pointers on every access.
-  const Vec3* __restrict x = P.position.data();
+// Raw views of the particles and lists for one force evaluation: the loops must not reload
+// vector data pointers on every access.
+struct ForceViews {
+  const Vec3* __restrict x;
   // Velocities are read by pass 1 and updated only by pass 2 (after the barrier between them).
-  Vec3* const velocity = P.velocity.data();
-  Vec3* const spin = P.angular_velocity.data();
-  const Vec3* v = velocity;
-  const Vec3* w = spin;
-  const double* __restrict inverse_mass = P.inverse_mass.data();
-  const double* __restrict inverse_inertia = P.inverse_inertia.data();
-  const double* __restrict radius = P.radius.data();
-  const double* __restrict mass = P.mass.data();
-  const int* __restrict material = P.material.data();
-  const std::int64_t* __restrict id = P.id.data();
-  Vec3* __restrict force = P.force.data();
-  Vec3* __restrict torque = P.torque.data();
-  const std::uint32_t* __restrict pair_begin = L.pair_begin.data();
-  const std::uint32_t* __restrict partner = L.pair_partner.data();
-  Vec3* __restrict spring = L.pair_spring.data();
-  const PairConstants* __restrict constants = L.pair_constants.data();
-  std::uint8_t* __restrict touching = L.pair_touching.data();
-  Vec3* __restrict pair_force = L.pair_force.data();
-  Vec3* __restrict partner_torque = L.pair_partner_torque.data();
-  const std::uint32_t* __restrict reverse_begin = L.reverse_begin.data();
-  const std::uint32_t* __restrict reverse_pair = L.reverse_pair.data();
-  const std::uint32_t* __restrict wall_begin = L.wall_begin.data();
-  const std::uint16_t* __restrict wall_id = L.wall_id.data();
-  Vec3* __restrict wall_spring = L.wall_spring.data();
-  std::uint8_t* __restrict wall_touching = L.wall_touching.data();
-  const ContactTable& table = table_;
-  const std::vector<Wall>& walls = walls_;
-  WorstOverlap worst;
+  Vec3* velocity;
+  Vec3* spin;
+  const double* __restrict inverse_mass;
+  const double* __restrict inverse_inertia;
+  const double* __restrict radius;
+  const double* __restrict mass;
+  const int* __restrict material;
+  const std::int64_t* __restrict id;
+  Vec3* __restrict force;
+  Vec3* __restrict torque;
+  const std::uint32_t* __restrict pair_begin;
+  const std::uint32_t* __restrict partner;
+  Vec3* __restrict spring;
+  const PairConstants* __restrict constants;
+  std::uint8_t* __restrict touching;
+  Vec3* __restrict pair_force;
+  Vec3* __restrict partner_torque;
+  const std::uint32_t* __restrict reverse_begin;
+  const std::uint32_t* __restrict reverse_pair;
+  const std::uint32_t* __restrict wall_begin;
+  const std::uint16_t* __restrict wall_id;
+  Vec3* __restrict wall_spring;
+  std::uint8_t* __restrict wall_touching;
+  Domain domain;
+  const ContactTable* table;
+  const std::vector<Wall>* walls;
+  const Vec3* wall_offsets;
+  const Vec3* wall_velocities;
+  Vec3 gravity;
+  double dt;          // 0: no history increment
+  double final_kick;  // > 0: also v += final_kick F / m
+};
 
-#pragma omp parallel if (n >= settings_.min_particles_for_threads)
-  {
-    WorstOverlap mine;
-    // Pass 1: every pair once, grouped by its lower index i. The touching pairs of consecutive
-    // particles are gathered into a batch, evaluated by one vectorised loop (contact_batch.hpp)
-    // and written back in pair order: force[i] sums its pairs in the same order as one loop would.
-    // The force on the partner is stored for pass 2.
-    PairBatch batch;
-    auto flush = [&] {
-      evaluate_pair_batch(batch, dt);
-      for (int c = 0; c < batch.size; ++c) {
-        const std::uint32_t p = batch.pair[c], i = batch.particle[c];
-        const Vec3 f(batch.fx[c], batch.fy[c], batch.fz[c]);
-        spring[p] = Vec3(batch.sx[c], batch.sy[c], batch.sz[c]);
-        touching[p] = 1;
-        pair_force[p] = f;
-        partner_torque[p] = Vec3(batch.tjx[c], batch.tjy[c], batch.tjz[c]);
-        force[i] += f;
-        torque[i] += Vec3(batch.tix[c], batch.tiy[c], batch.tiz[c]);
-        mine.offer(batch.overlap[c], std::min(batch.radius_i[c], batch.radius_j[c]), id[i],
-                   id[partner[p]]);
-      }
-      batch.size = 0;
-    };
-    constexpr std::uint32_t chunk = 64;  // candidates scanned at once; fits the batch after a flush
-    static_assert(chunk <= PairBatch::capacity);
-    const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
-    const std::size_t pass1_end = work_split(pair_begin, nullptr, n, thread + 1, threads);
-    for (std::size_t i = work_split(pair_begin, nullptr, n, thread, threads); i < pass1_end; ++i) {
-      force[i].setZero();
-      torque[i].setZero();
-      const Vec3 x_i = x[i];
-      const double r_i = radius[i];
-      for (std::uint32_t start = pair_begin[i]; start < pair_begin[i + 1]; start += chunk) {
-        const std::uint32_t end = std::min(pair_begin[i + 1], start + chunk);
-        if (batch.size + static_cast<int>(end - start) > PairBatch::capacity) flush();
-        // The candidates that touch are appended without a branch per candidate: whether one
-        // touches is close to a coin toss, and a branch on it would often be mispredicted.
-        int m = batch.size;
-        for (std::uint32_t p = start; p < end; ++p) {
-          const std::uint32_t j = partner[p];
-          Vec3 d = x_i - x[j];
-          domain.minimum_image(d);
-          const double sum = r_i + radius[j];
-          const bool touches = d.squaredNorm() < sum * sum;
-          batch.dx[m] = d.x();
-          batch.dy[m] = d.y();
-          batch.dz[m] = d.z();
-          batch.pair[m] = p;
-          m += touches;
-          if (!touches & (touching[p] != 0)) {  // the contact opened: drop its history (rare)
-            touching[p] = 0;
-            spring[p].setZero();
-            pair_force[p].setZero();  // the gather adds every pair's stored force
-            partner_torque[p].setZero();
-          }
-        }
-        for (int c = batch.size; c < m; ++c) {
-          const std::uint32_t p = batch.pair[c], j = partner[p];
-          const Vec3 dv = v[i] - v[j];
-          batch.particle[c] = static_cast<std::uint32_t>(i);
-          batch.params[c] = &table.pair(material[i], material[j]);
-          batch.radius_i[c] = r_i;
-          batch.radius_j[c] = radius[j];
-          batch.effective_radius[c] = constants[p].effective_radius;
-          batch.effective_mass[c] = constants[p].effective_mass;
-          batch.vx[c] = dv.x();
-          batch.vy[c] = dv.y();
-          batch.vz[c] = dv.z();
-          batch.wix[c] = w[i].x();
-          batch.wiy[c] = w[i].y();
-          batch.wiz[c] = w[i].z();
-          batch.wjx[c] = w[j].x();
-          batch.wjy[c] = w[j].y();
-          batch.wjz[c] = w[j].z();
-          batch.sx[c] = spring[p].x();
-          batch.sy[c] = spring[p].y();
-          batch.sz[c] = spring[p].z();
-        }
-        batch.size = m;
-      }
+namespace {
+
+ForceViews make_views(Particles& P, ContactLists& L) {
+  ForceViews f{};
+  f.x = P.position.data();
+  f.velocity = P.velocity.data();
+  f.spin = P.angular_velocity.data();
+  f.inverse_mass = P.inverse_mass.data();
+  f.inverse_inertia = P.inverse_inertia.data();
+  f.radius = P.radius.data();
+  f.mass = P.mass.data();
+  f.material = P.material.data();
+  f.id = P.id.data();
+  f.force = P.force.data();
+  f.torque = P.torque.data();
+  f.pair_begin = L.pair_begin.data();
+  f.partner = L.pair_partner.data();
+  f.spring = L.pair_spring.data();
+  f.constants = L.pair_constants.data();
+  f.touching = L.pair_touching.data();
+  f.pair_force = L.pair_force.data();
+  f.partner_torque = L.pair_partner_torque.data();
+  f.reverse_begin = L.reverse_begin.data();
+  f.reverse_pair = L.reverse_pair.data();
+  f.wall_begin = L.wall_begin.data();
+  f.wall_id = L.wall_id.data();
+  f.wall_spring = L.wall_spring.data();
+  f.wall_touching = L.wall_touching.data();
+  return f;
+}
+
+// Pass 1 over particles [begin, end): every pair once, grouped by its lower index i. The touching
+// pairs of consecutive particles are gathered into a batch, evaluated by one vectorised loop
+// (contact_batch.hpp) and written back in pair order: force[i] sums its pairs in the same order as
+// one loop would. The force on the partner is stored for pass 2.
+void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOverlap& worst) {
+  const Vec3* __restrict x = f.x;
+  const Vec3* v = f.velocity;
+  const Vec3* w = f.spin;
+  const double* __restrict radius = f.radius;
+  const std::uint32_t* __restrict partner = f.partner;
+  Vec3* __restrict spring = f.spring;
+  std::uint8_t* __restrict touching = f.touching;
+  const Domain domain = f.domain;
+  PairBatch batch;
+  auto flush = [&] {
+    evaluate_pair_batch(batch, f.dt);
+    for (int c = 0; c < batch.size; ++c) {
+      const std::uint32_t p = batch.pair[c], i = batch.particle[c];
+      const Vec3 force(batch.fx[c], batch.fy[c], batch.fz[c]);
+      spring[p] = Vec3(batch.sx[c], batch.sy[c], batch.sz[c]);
+      touching[p] = 1;
+      f.pair_force[p] = force;
+      f.partner_torque[p] = Vec3(batch.tjx[c], batch.tjy[c], batch.tjz[c]);
+      f.force[i] += force;
+      f.torque[i] += Vec3(batch.tix[c], batch.tiy[c], batch.tiz[c]);
+      worst.offer(batch.overlap[c], std::min(batch.radius_i[c], batch.radius_j[c]), f.id[i],
+                  f.id[partner[p]]);
     }
-    flush();
-#pragma omp barrier  // pass 2 reads the partner forces of pairs that other threads own
-    // Pass 2: per particle, pairs as partner, walls, gravity.
-    const std::size_t pass2_end = work_split(reverse_begin, wall_begin, n, thread + 1, threads);
-    for (std::size_t i = work_split(reverse_begin, wall_begin, n, thread, threads); i < pass2_end; ++i) {
-      Vec3 f = force[i], t = torque[i];
-      for (std::uint32_t k = reverse_begin[i]; k < reverse_begin[i + 1]; ++k) {
-        // Pairs that do not touch hold zero force and torque (set when the contact opens).
-        const std::uint32_t p = reverse_pair[k];
-        f -= pair_force[p];
-        t += partner_torque[p];
-      }
-      for (std::uint32_t e = wall_begin[i]; e < wall_begin[i + 1]; ++e) {
-        const std::uint16_t k = wall_id[e];
-        const WallProximity prox = wall_proximity(walls[k], wall_offsets[k], x[i]);
-        if (!(prox.distance < radius[i])) {
-          if (wall_touching[e]) {
-            wall_touching[e] = 0;
-            wall_spring[e].setZero();
-          }
-          continue;
+    batch.size = 0;
+  };
+  constexpr std::uint32_t chunk = 64;  // candidates scanned at once; fits the batch after a flush
+  static_assert(chunk <= PairBatch::capacity);
+  for (std::size_t i = begin; i < end; ++i) {
+    f.force[i].setZero();
+    f.torque[i].setZero();
+    const Vec3 x_i = x[i];
+    const double r_i = radius[i];
+    for (std::uint32_t start = f.pair_begin[i]; start < f.pair_begin[i + 1]; start += chunk) {
+      const std::uint32_t stop = std::min(f.pair_begin[i + 1], start + chunk);
+      if (batch.size + static_cast<int>(stop - start) > PairBatch::capacity) flush();
+      // The candidates that touch are appended without a branch per candidate: whether one
+      // touches is close to a coin toss, and a branch on it would often be mispredicted.
+      int m = batch.size;
+      for (std::uint32_t p = start; p < stop; ++p) {
+        const std::uint32_t j = partner[p];
+        Vec3 d = x_i - x[j];
+        domain.minimum_image(d);
+        const double sum = r_i + radius[j];
+        const bool touches = d.squaredNorm() < sum * sum;
+        batch.dx[m] = d.x();
+        batch.dy[m] = d.y();
+        batch.dz[m] = d.z();
+        batch.pair[m] = p;
+        m += touches;
+        if (!touches & (touching[p] != 0)) {  // the contact opened: drop its history (rare)
+          touching[p] = 0;
+          spring[p].setZero();
+          f.pair_force[p].setZero();  // the gather adds every pair's stored force
+          f.partner_torque[p].setZero();
         }
-        const ContactParameters& params = table.wall(material[i], k);
-        const ContactKinematics kin =
-            wall_kinematics(prox, radius[i], mass[i], params, v[i] - wall_velocities[k], w[i]);
-        const ContactResult res = evaluate_contact(kin, params, wall_spring[e], dt);
-        wall_spring[e] = res.spring;
-        wall_touching[e] = 1;
-        f += res.force_on_i;
-        t += res.torque_on_i;
-        mine.offer(kin.geometry.overlap, radius[i], id[i], -1);
       }
-      f += mass[i] * gravity;
-      force[i] = f;
-      torque[i] = t;
-      if (final_kick > 0.0) {  // second half kick of velocity Verlet, fused into the gather
-        velocity[i] += final_kick * inverse_mass[i] * f;
-        spin[i] += final_kick * inverse_inertia[i] * t;
+      for (int c = batch.size; c < m; ++c) {
+        const std::uint32_t p = batch.pair[c], j = partner[p];
+        const Vec3 dv = v[i] - v[j];
+        batch.particle[c] = static_cast<std::uint32_t>(i);
+        batch.params[c] = &f.table->pair(f.material[i], f.material[j]);
+        batch.radius_i[c] = r_i;
+        batch.radius_j[c] = radius[j];
+        batch.effective_radius[c] = f.constants[p].effective_radius;
+        batch.effective_mass[c] = f.constants[p].effective_mass;
+        batch.vx[c] = dv.x();
+        batch.vy[c] = dv.y();
+        batch.vz[c] = dv.z();
+        batch.wix[c] = w[i].x();
+        batch.wiy[c] = w[i].y();
+        batch.wiz[c] = w[i].z();
+        batch.wjx[c] = w[j].x();
+        batch.wjy[c] = w[j].y();
+        batch.wjz[c] = w[j].z();
+        batch.sx[c] = spring[p].x();
+        batch.sy[c] = spring[p].y();
+        batch.sz[c] = spring[p].z();
       }
-    }
-#pragma omp critical
-    {
-      // Ties broken by particle id so the report does not depend on the thread count.
-      if (mine.ratio > worst.ratio || (mine.ratio == worst.ratio && mine.ratio > 0.0 && mine.a < worst.a))
-        worst = mine;
+      batch.size = m;
     }
   }
-  check_overlap_guard(worst.ratio, worst.a, worst.b);
+  flush();
+}
+
+// Pass 2 over particles [begin, end): pairs as partner, walls, gravity, and the final kick.
+void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOverlap& worst) {
+  const std::vector<Wall>& walls = *f.walls;
+  for (std::size_t i = begin; i < end; ++i) {
+    Vec3 force = f.force[i], torque = f.torque[i];
+    for (std::uint32_t k = f.reverse_begin[i]; k < f.reverse_begin[i + 1]; ++k) {
+      // Pairs that do not touch hold zero force and torque (set when the contact opens).
+      const std::uint32_t p = f.reverse_pair[k];
+      force -= f.pair_force[p];
+      torque += f.partner_torque[p];
+    }
+    for (std::uint32_t e = f.wall_begin[i]; e < f.wall_begin[i + 1]; ++e) {
+      const std::uint16_t k = f.wall_id[e];
+      const WallProximity prox = wall_proximity(walls[k], f.wall_offsets[k], f.x[i]);
+      if (!(prox.distance < f.radius[i])) {
+        if (f.wall_touching[e]) {
+          f.wall_touching[e] = 0;
+          f.wall_spring[e].setZero();
+        }
+        continue;
+      }
+      const ContactParameters& params = f.table->wall(f.material[i], k);
+      const ContactKinematics kin = wall_kinematics(prox, f.radius[i], f.mass[i], params,
+                                                    f.velocity[i] - f.wall_velocities[k], f.spin[i]);
+      const ContactResult res = evaluate_contact(kin, params, f.wall_spring[e], f.dt);
+      f.wall_spring[e] = res.spring;
+      f.wall_touching[e] = 1;
+      force += res.force_on_i;
+      torque += res.torque_on_i;
+      worst.offer(kin.geometry.overlap, f.radius[i], f.id[i], -1);
+    }
+    force += f.mass[i] * f.gravity;
+    f.force[i] = force;
+    f.torque[i] = torque;
+    if (f.final_kick > 0.0) {  // second half kick of velocity Verlet, fused into the gather
+      f.velocity[i] += f.final_kick * f.inverse_mass[i] * force;
+      f.spin[i] += f.final_kick * f.inverse_inertia[i] * torque;
+    }
+  }
+}
+
+// Bounds of every thread's range in both passes, and each thread's busy time in them.
+struct PassSplit {
+  std::vector<std::size_t>* pair_bounds;
+  std::vector<std::size_t>* gather_bounds;
+  std::vector<double>* pair_busy;
+  std::vector<double>* gather_busy;
+};
+
+// Both passes for one thread of the team; called inside a parallel region by every thread.
+void force_passes(const ForceViews& f, const PassSplit& split, int thread, WorstOverlap& mine) {
+  const double pass1_start = omp_get_wtime();
+  pair_pass(f, (*split.pair_bounds)[thread], (*split.pair_bounds)[thread + 1], mine);
+  (*split.pair_busy)[thread] = omp_get_wtime() - pass1_start;
+#pragma omp barrier  // pass 2 reads the partner forces of pairs that other threads own
+  const double pass2_start = omp_get_wtime();
+  gather_pass(f, (*split.gather_bounds)[thread], (*split.gather_bounds)[thread + 1], mine);
+  (*split.gather_busy)[thread] = omp_get_wtime() - pass2_start;
+}
+
+// First half of velocity Verlet for particles [begin, end): kick, drift; returns the largest
+// squared displacement since the lists were built, or NaN if a position or spin is not finite.
+double kick_and_drift(Particles& P, const Vec3* position_at_build, std::size_t begin,
+                      std::size_t end, double dt) {
+  const double half = 0.5 * dt;
+  double max_disp2 = 0.0;
+  bool finite = true;
+  for (std::size_t i = begin; i < end; ++i) {
+    P.velocity[i] += half * P.inverse_mass[i] * P.force[i];
+    P.position[i] += dt * P.velocity[i];
+    P.angular_velocity[i] += half * P.inverse_inertia[i] * P.torque[i];
+    const double d2 = (P.position[i] - position_at_build[i]).squaredNorm();
+    if (!std::isfinite(d2) || !P.angular_velocity[i].allFinite()) finite = false;
+    else max_disp2 = std::max(max_disp2, d2);
+  }
+  return finite ? max_disp2 : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+ForceViews Simulation::plan_forces(bool update_history, double final_kick, int team) {
+  const std::size_t n = particles_.size();
+  wall_offsets_now_.resize(walls_.size());  // member scratch: no allocation per step
+  wall_velocities_now_.resize(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    wall_offsets_now_[w] = wall_offset(w);
+    wall_velocities_now_[w] = walls_[w].motion.velocity_at(time_);
+  }
+  ForceViews f = make_views(particles_, lists_);
+  f.domain = settings_.domain;
+  f.table = &table_;
+  f.walls = &walls_;
+  f.wall_offsets = wall_offsets_now_.data();
+  f.wall_velocities = wall_velocities_now_.data();
+  f.gravity = settings_.gravity.at(time_);
+  f.dt = update_history ? settings_.timestep : 0.0;
+  f.final_kick = final_kick;
+  pair_bounds_now_.resize(team + 1);
+  gather_bounds_now_.resize(team + 1);
+  for (int t = 0; t <= team; ++t) {
+    pair_bounds_now_[t] = work_split(f.pair_begin, nullptr, n, pair_split_.bound(t, team));
+    gather_bounds_now_[t] = work_split(f.reverse_begin, f.wall_begin, n, gather_split_.bound(t, team));
+  }
+  pair_busy_now_.assign(team, 0.0);
+  gather_busy_now_.assign(team, 0.0);
+  return f;
+}
+
+void Simulation::finish_forces(bool threads_timed, double start, double ratio, std::int64_t a,
+                               std::int64_t b) {
+  if (threads_timed) {
+    pair_split_.record(pair_busy_now_);
+    gather_split_.record(gather_busy_now_);
+    if (profile_.pair_pass_s.size() < pair_busy_now_.size()) {
+      profile_.pair_pass_s.resize(pair_busy_now_.size(), 0.0);
+      profile_.gather_pass_s.resize(gather_busy_now_.size(), 0.0);
+    }
+    for (std::size_t t = 0; t < pair_busy_now_.size(); ++t) {
+      profile_.pair_pass_s[t] += pair_busy_now_[t];
+      profile_.gather_pass_s[t] += gather_busy_now_[t];
+    }
+  }
+  profile_.force_s += omp_get_wtime() - start;
+  check_overlap_guard(ratio, a, b);
+}
+
+int Simulation::team_size() const {
+  return particles_.size() >= settings_.min_particles_for_threads ? omp_get_max_threads() : 1;
+}
+
+void Simulation::compute_forces(bool update_history, double final_kick) {
+  const std::size_t n = particles_.size();
+  const int team = team_size();
+  const ForceViews f = plan_forces(update_history, final_kick, team);
+  const PassSplit split{&pair_bounds_now_, &gather_bounds_now_, &pair_busy_now_, &gather_busy_now_};
+  WorstOverlap worst;
+  const double start = omp_get_wtime();
+  bool full_team = true;
+#pragma omp parallel num_threads(team)
+  {
+    // The runtime may give fewer threads than asked (nested regions, thread limits).
+    const bool full = omp_get_num_threads() == team;
+    if (omp_get_thread_num() == 0) full_team = full;
+    WorstOverlap mine;
+    if (full) force_passes(f, split, omp_get_thread_num(), mine);
+#pragma omp critical
+    worst.merge(mine);
+  }
+  if (!full_team) {  // the same passes on this thread alone
+    pair_pass(f, 0, n, worst);
+    gather_pass(f, 0, n, worst);
+  }
+  finish_forces(full_team, start, worst.ratio, worst.a, worst.b);
+}
+
+bool Simulation::integrate_and_compute_forces(double wall_displacement) {
+  const std::size_t n = particles_.size();
+  const double dt = settings_.timestep, skin = settings_.skin;
+  const int team = team_size();
+  const ForceViews f = plan_forces(true, 0.5 * dt, team);
+  const PassSplit split{&pair_bounds_now_, &gather_bounds_now_, &pair_busy_now_, &gather_busy_now_};
+  thread_max_disp2_.assign(team, 0.0);
+  WorstOverlap worst;
+  const double start = omp_get_wtime();
+  double forces_start = start;
+  bool full_team = true, finite = true, rebuild = needs_rebuild_;
+#pragma omp parallel num_threads(team)
+  {
+    const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
+    const bool full = threads == team;
+    if (thread == 0) full_team = full;
+    thread_max_disp2_[thread] =
+        kick_and_drift(particles_, position_at_build_.data(), n * thread / threads,
+                       n * (thread + 1) / threads, dt);
+#pragma omp barrier
+#pragma omp single
+    {
+      double max_disp2 = 0.0;
+      for (int t = 0; t < threads; ++t) {
+        if (std::isnan(thread_max_disp2_[t])) finite = false;
+        else max_disp2 = std::max(max_disp2, thread_max_disp2_[t]);
+      }
+      const double max_disp = std::sqrt(max_disp2);
+      rebuild = rebuild || 2.0 * max_disp > skin || max_disp + wall_displacement > skin;
+      forces_start = omp_get_wtime();
+    }  // implicit barrier: every thread sees the decision
+    WorstOverlap mine;
+    if (full && finite && !rebuild) force_passes(f, split, thread, mine);
+#pragma omp critical
+    worst.merge(mine);
+  }
+  profile_.integrate_s += forces_start - start;
+  if (!finite) report_non_finite();
+  if (rebuild) return false;
+  if (!full_team) {
+    pair_pass(f, 0, n, worst);
+    gather_pass(f, 0, n, worst);
+  }
+  finish_forces(full_team, forces_start, worst.ratio, worst.a, worst.b);
+  return true;
 }
 
 }  // namespace pb

@@ -145,40 +145,31 @@ void Simulation::check_overlap_guard(double worst_ratio, std::int64_t a, std::in
 
 void Simulation::step() {
   if (!prepared_) prepare();
-  Particles& P = particles_;
-  const std::size_t n = P.size();
-  const double dt = settings_.timestep, half = 0.5 * dt;
-  double max_disp2 = 0.0;
-  bool finite = true;
-#pragma omp parallel for schedule(static) reduction(max : max_disp2) reduction(&& : finite) \
-    if (n >= settings_.min_particles_for_threads)
-  for (std::size_t i = 0; i < n; ++i) {
-    P.velocity[i] += half * P.inverse_mass[i] * P.force[i];
-    P.position[i] += dt * P.velocity[i];
-    P.angular_velocity[i] += half * P.inverse_inertia[i] * P.torque[i];
-    const double d2 = (P.position[i] - position_at_build_[i]).squaredNorm();
-    if (!std::isfinite(d2) || !P.angular_velocity[i].allFinite()) finite = false;
-    else max_disp2 = std::max(max_disp2, d2);
-  }
-  time_ += dt;
+  time_ += settings_.timestep;
   ++step_;
-  if (!finite) {
-    for (std::size_t i = 0; i < n; ++i)
-      if (!P.position[i].allFinite() || !P.angular_velocity[i].allFinite()) {
-        std::ostringstream msg;
-        msg << "blow-up at step " << step_ << ", t = " << time_ << " s: particle " << P.id[i]
-            << " has a non-finite position or spin";
-        throw BlowUpError(msg.str(), P.id[i], -1, step_, time_);
-      }
-  }
-  const double max_disp = std::sqrt(max_disp2);
   double wall_disp = 0.0;
   for (std::size_t w = 0; w < walls_.size(); ++w)
     wall_disp = std::max(wall_disp, (wall_offset(w) - wall_offset_at_build_[w]).norm());
-  const double skin = settings_.skin;
-  if (needs_rebuild_ || 2.0 * max_disp > skin || max_disp + wall_disp > skin) rebuild();
+  if (!integrate_and_compute_forces(wall_disp)) {
+    const double rebuild_start = omp_get_wtime();
+    rebuild();
+    profile_.rebuild_s += omp_get_wtime() - rebuild_start;
+    compute_forces(true, 0.5 * settings_.timestep);
+  }
+  ++profile_.steps;
+}
 
-  compute_forces(true, half);
+void Simulation::report_non_finite() const {
+  const Particles& P = particles_;
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (!P.position[i].allFinite() || !P.angular_velocity[i].allFinite()) {
+      std::ostringstream msg;
+      msg << "blow-up at step " << step_ << ", t = " << time_ << " s: particle " << P.id[i]
+          << " has a non-finite position or spin";
+      throw BlowUpError(msg.str(), P.id[i], -1, step_, time_);
+    }
+  throw BlowUpError("blow-up at step " + std::to_string(step_) + ": a non-finite displacement",
+                    -1, -1, step_, time_);
 }
 
 void Simulation::run(std::int64_t steps) {

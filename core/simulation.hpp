@@ -10,12 +10,16 @@
 #include "domain.hpp"
 #include "material.hpp"
 #include "gravity.hpp"
+#include "load_balance.hpp"
 #include "neighbor_list.hpp"
 #include "particles.hpp"
 #include "simulation_state.hpp"
+#include "step_profile.hpp"
 #include "walls.hpp"
 
 namespace pb {
+
+struct ForceViews;  // contact_forces.cpp
 
 struct SimulationSettings {
   Domain domain;
@@ -75,6 +79,9 @@ class Simulation {
   std::int64_t rebuild_count() const { return rebuilds_; }
   std::int64_t removed_count() const { return removed_; }
   const ContactLists& contact_lists() const { return lists_; }
+  // Wall time by phase and thread since construction or the last reset_profile().
+  const StepProfile& profile() const { return profile_; }
+  void reset_profile() { profile_ = StepProfile{}; }
   // Bytes held by the particle arrays and the contact lists (allocated capacity, not size).
   std::size_t memory_bytes() const;
 
@@ -94,6 +101,13 @@ class Simulation {
   void rebuild();
   // Forces and torques at the current state; final_kick > 0 also applies v += final_kick F / m.
   void compute_forces(bool update_history, double final_kick = 0.0);
+  // Kick, drift and, unless the lists must be rebuilt first, the forces and the final kick, in
+  // one parallel region. Returns false (forces not computed) if the lists must be rebuilt.
+  bool integrate_and_compute_forces(double wall_displacement);
+  ForceViews plan_forces(bool update_history, double final_kick, int team);
+  void finish_forces(bool threads_timed, double start, double ratio, std::int64_t a, std::int64_t b);
+  int team_size() const;
+  [[noreturn]] void report_non_finite() const;
   void check_overlap_guard(double worst_ratio, std::int64_t a, std::int64_t b);
   double max_cutoff_radius() const;
 
@@ -109,6 +123,9 @@ class Simulation {
   std::vector<Vec3> position_at_build_;
   std::vector<Vec3> wall_offset_at_build_;
   std::vector<Vec3> wall_offsets_now_, wall_velocities_now_;  // scratch of compute_forces
+  AdaptiveSplit pair_split_, gather_split_;  // threads' shares of the two force passes
+  std::vector<std::size_t> pair_bounds_now_, gather_bounds_now_;
+  std::vector<double> pair_busy_now_, gather_busy_now_, thread_max_disp2_;
   double time_ = 0.0;
   std::int64_t step_ = 0;
   bool needs_rebuild_ = true;
@@ -117,6 +134,7 @@ class Simulation {
   double max_overlap_ratio_ = 0.0;
   std::int64_t rebuilds_ = 0;
   std::int64_t removed_ = 0;
+  StepProfile profile_;
 };
 
 }  // namespace pb

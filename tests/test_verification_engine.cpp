@@ -292,6 +292,16 @@ FinalState pour(int threads) {
   f.v = P.velocity;
   f.w = P.angular_velocity;
   f.rebuilds = sim.rebuild_count();
+  // The step profile accounts for every step and for each thread's share of both passes.
+  const pb::StepProfile& prof = sim.profile();
+  EXPECT_EQ(prof.steps, 4000);
+  EXPECT_EQ(prof.pair_pass_s.size(), static_cast<std::size_t>(threads));
+  for (int t = 0; t < threads; ++t) {
+    EXPECT_GT(prof.pair_pass_s[t], 0.0) << "thread " << t;
+    EXPECT_GT(prof.gather_pass_s[t], 0.0) << "thread " << t;
+    EXPECT_LE(prof.pair_pass_s[t] + prof.gather_pass_s[t], prof.force_s) << "thread " << t;
+  }
+  EXPECT_GT(prof.rebuild_s, 0.0);
   EXPECT_GT(sim.contact_count(), 100u);
   EXPECT_GT(sim.wall_contact_count(), 10u);
   return f;
