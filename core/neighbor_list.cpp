@@ -19,6 +19,7 @@ int CellGrid::cell_of(const Vec3& x) const {
 void fill_pair_constants(const Particles& P, ContactLists& L) {
   L.pair_constants.resize(L.pair_partner.size());
   const std::size_t n = L.pair_begin.empty() ? 0 : L.pair_begin.size() - 1;
+#pragma omp parallel for schedule(static) if (n >= 1000)
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t p = L.pair_begin[i]; p < L.pair_begin[i + 1]; ++p) {
       const std::uint32_t j = L.pair_partner[p];
@@ -150,16 +151,21 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
   out.pair_begin.assign(n + 1, 0);
 #pragma omp parallel num_threads(threads)
   {
-    const int t = omp_get_thread_num();
-    const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
+    // Split by the team the runtime gave, which may be smaller than asked.
+    const int t = omp_get_thread_num(), team = omp_get_num_threads();
+    const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
     std::vector<int> neighbour_cells;
     std::vector<std::uint32_t> found;
     auto& my_partners = partners[t];
     auto& my_springs = springs[t];
     auto& my_touching = touching[t];
+    int cell_of_neighbours = -1;  // particles are sorted by cell: consecutive ones share it
     for (std::size_t i = lo; i < hi; ++i) {
       found.clear();
-      neighbour_offsets_for(grid, domain, cell_of[i], neighbour_cells);
+      if (cell_of[i] != cell_of_neighbours) {
+        neighbour_offsets_for(grid, domain, cell_of[i], neighbour_cells);
+        cell_of_neighbours = cell_of[i];
+      }
       for (int c : neighbour_cells)
         for (std::uint32_t k = cell_begin[c]; k < cell_begin[c + 1]; ++k) {
           const std::uint32_t j = cell_items[k];
@@ -218,29 +224,47 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
   std::vector<std::int64_t> new_to_old(n, -1);
   for (std::size_t a = 0; a < old_to_new.size(); ++a)
     if (old_to_new[a] >= 0) new_to_old[old_to_new[a]] = static_cast<std::int64_t>(a);
+  // Each thread finds the candidates of a contiguous range of particles, as for the pairs.
+  std::vector<std::vector<std::uint16_t>> wall_ids(threads);
+  std::vector<std::vector<Vec3>> wall_springs(threads);
+  std::vector<std::vector<std::uint8_t>> wall_touching(threads);
   out.wall_begin.assign(n + 1, 0);
+#pragma omp parallel num_threads(threads)
+  {
+    // Split by the team the runtime gave, which may be smaller than asked.
+    const int t = omp_get_thread_num(), team = omp_get_num_threads();
+    const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
+    for (std::size_t i = lo; i < hi; ++i) {
+      std::uint32_t count = 0;
+      for (std::size_t w = 0; w < walls.size(); ++w) {
+        const WallProximity prox = wall_proximity(walls[w], wall_offsets[w], P.position[i]);
+        if (!(prox.distance < P.radius[i] + skin)) continue;
+        Vec3 spring = Vec3::Zero();
+        std::uint8_t was_touching = 0;
+        const std::int64_t a = new_to_old[i];
+        if (a >= 0 && !old.wall_begin.empty())
+          for (std::uint32_t e = old.wall_begin[a]; e < old.wall_begin[a + 1]; ++e)
+            if (old.wall_id[e] == w && old.wall_touching[e]) {
+              spring = old.wall_spring[e];
+              was_touching = 1;
+              break;
+            }
+        wall_ids[t].push_back(static_cast<std::uint16_t>(w));
+        wall_springs[t].push_back(spring);
+        wall_touching[t].push_back(was_touching);
+        ++count;
+      }
+      out.wall_begin[i + 1] = count;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) out.wall_begin[i + 1] += out.wall_begin[i];
   out.wall_id.clear();
   out.wall_spring.clear();
   out.wall_touching.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t w = 0; w < walls.size(); ++w) {
-      const WallProximity prox = wall_proximity(walls[w], wall_offsets[w], P.position[i]);
-      if (!(prox.distance < P.radius[i] + skin)) continue;
-      Vec3 spring = Vec3::Zero();
-      std::uint8_t was_touching = 0;
-      const std::int64_t a = new_to_old[i];
-      if (a >= 0 && !old.wall_begin.empty())
-        for (std::uint32_t e = old.wall_begin[a]; e < old.wall_begin[a + 1]; ++e)
-          if (old.wall_id[e] == w && old.wall_touching[e]) {
-            spring = old.wall_spring[e];
-            was_touching = 1;
-            break;
-          }
-      out.wall_id.push_back(static_cast<std::uint16_t>(w));
-      out.wall_spring.push_back(spring);
-      out.wall_touching.push_back(was_touching);
-    }
-    out.wall_begin[i + 1] = static_cast<std::uint32_t>(out.wall_id.size());
+  for (int t = 0; t < threads; ++t) {
+    out.wall_id.insert(out.wall_id.end(), wall_ids[t].begin(), wall_ids[t].end());
+    out.wall_spring.insert(out.wall_spring.end(), wall_springs[t].begin(), wall_springs[t].end());
+    out.wall_touching.insert(out.wall_touching.end(), wall_touching[t].begin(), wall_touching[t].end());
   }
 }
 
