@@ -152,10 +152,9 @@ struct Timing {
 
 // Shares of the wall time by phase and the threads' balance in each force pass.
 nlohmann::json profile_json(const StepProfile& p) {
-  const double total = std::max(p.total_s(), 1e-300);
-  return {{"integrate_fraction", p.integrate_s / total},
-          {"rebuild_fraction", p.rebuild_s / total},
-          {"force_fraction", p.force_s / total},
+  return {{"integrate_fraction", p.share(p.integrate_s)},
+          {"rebuild_fraction", p.share(p.rebuild_s)},
+          {"force_fraction", p.share(p.force_s)},
           {"pair_pass_busy_s_by_thread", p.pair_pass_s},
           {"gather_pass_busy_s_by_thread", p.gather_pass_s},
           {"pair_pass_imbalance", StepProfile::imbalance(p.pair_pass_s)},
@@ -256,11 +255,10 @@ void run_bench(BenchOptions o) {
                   static_cast<long>(o.steps), median(walls), median(speeds), last.contacts_per_particle,
                   last.bytes_per_particle, last.fingerprint.c_str());
       const StepProfile& prof = last.profile;
-      const double total = std::max(prof.total_s(), 1e-300);
       std::printf("  last run: integrate %.1f %%, rebuild %.1f %% (%ld rebuilds), forces %.1f %%; "
                   "slowest thread / mean: pairs %.3f, gather %.3f\n",
-                  100.0 * prof.integrate_s / total, 100.0 * prof.rebuild_s / total,
-                  static_cast<long>(last.rebuilds), 100.0 * prof.force_s / total,
+                  100.0 * prof.share(prof.integrate_s), 100.0 * prof.share(prof.rebuild_s),
+                  static_cast<long>(last.rebuilds), 100.0 * prof.share(prof.force_s),
                   StepProfile::imbalance(prof.pair_pass_s), StepProfile::imbalance(prof.gather_pass_s));
       cases.push_back({{"case", name},
                        {"threads", threads},

@@ -107,6 +107,13 @@ struct ForceViews {
   Vec3 gravity;
   double dt;          // 0: no history increment
   double final_kick;  // > 0: also v += final_kick F / m
+  // The particles cut into `ranges` contiguous ranges per pass (one per planned thread), and the
+  // busy time of each range.
+  int ranges;
+  const std::size_t* pair_bounds;
+  const std::size_t* gather_bounds;
+  double* pair_busy;
+  double* gather_busy;
 };
 
 namespace {
@@ -270,23 +277,21 @@ void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstO
   }
 }
 
-// Bounds of every thread's range in both passes, and each thread's busy time in them.
-struct PassSplit {
-  std::vector<std::size_t>* pair_bounds;
-  std::vector<std::size_t>* gather_bounds;
-  std::vector<double>* pair_busy;
-  std::vector<double>* gather_busy;
-};
-
-// Both passes for one thread of the team; called inside a parallel region by every thread.
-void force_passes(const ForceViews& f, const PassSplit& split, int thread, WorstOverlap& mine) {
-  const double pass1_start = omp_get_wtime();
-  pair_pass(f, (*split.pair_bounds)[thread], (*split.pair_bounds)[thread + 1], mine);
-  (*split.pair_busy)[thread] = omp_get_wtime() - pass1_start;
+// Both passes for thread `thread` of a team of `threads`; called inside a parallel region by every
+// thread. Range r goes to thread r mod threads, so a team smaller than planned (nested regions,
+// thread limits) still covers every range.
+void force_passes(const ForceViews& f, int thread, int threads, WorstOverlap& mine) {
+  for (int r = thread; r < f.ranges; r += threads) {
+    const double start = omp_get_wtime();
+    pair_pass(f, f.pair_bounds[r], f.pair_bounds[r + 1], mine);
+    f.pair_busy[r] = omp_get_wtime() - start;
+  }
 #pragma omp barrier  // pass 2 reads the partner forces of pairs that other threads own
-  const double pass2_start = omp_get_wtime();
-  gather_pass(f, (*split.gather_bounds)[thread], (*split.gather_bounds)[thread + 1], mine);
-  (*split.gather_busy)[thread] = omp_get_wtime() - pass2_start;
+  for (int r = thread; r < f.ranges; r += threads) {
+    const double start = omp_get_wtime();
+    gather_pass(f, f.gather_bounds[r], f.gather_bounds[r + 1], mine);
+    f.gather_busy[r] = omp_get_wtime() - start;
+  }
 }
 
 // First half of velocity Verlet for particles [begin, end): kick, drift; returns the largest
@@ -334,22 +339,24 @@ ForceViews Simulation::plan_forces(bool update_history, double final_kick, int t
   }
   pair_busy_now_.assign(team, 0.0);
   gather_busy_now_.assign(team, 0.0);
+  f.ranges = team;
+  f.pair_bounds = pair_bounds_now_.data();
+  f.gather_bounds = gather_bounds_now_.data();
+  f.pair_busy = pair_busy_now_.data();
+  f.gather_busy = gather_busy_now_.data();
   return f;
 }
 
-void Simulation::finish_forces(bool threads_timed, double start, double ratio, std::int64_t a,
-                               std::int64_t b) {
-  if (threads_timed) {
-    pair_split_.record(pair_busy_now_);
-    gather_split_.record(gather_busy_now_);
-    if (profile_.pair_pass_s.size() < pair_busy_now_.size()) {
-      profile_.pair_pass_s.resize(pair_busy_now_.size(), 0.0);
-      profile_.gather_pass_s.resize(gather_busy_now_.size(), 0.0);
-    }
-    for (std::size_t t = 0; t < pair_busy_now_.size(); ++t) {
-      profile_.pair_pass_s[t] += pair_busy_now_[t];
-      profile_.gather_pass_s[t] += gather_busy_now_[t];
-    }
+void Simulation::finish_forces(double start, double ratio, std::int64_t a, std::int64_t b) {
+  pair_split_.record(pair_busy_now_);
+  gather_split_.record(gather_busy_now_);
+  if (profile_.pair_pass_s.size() < pair_busy_now_.size()) {
+    profile_.pair_pass_s.resize(pair_busy_now_.size(), 0.0);
+    profile_.gather_pass_s.resize(gather_busy_now_.size(), 0.0);
+  }
+  for (std::size_t t = 0; t < pair_busy_now_.size(); ++t) {
+    profile_.pair_pass_s[t] += pair_busy_now_[t];
+    profile_.gather_pass_s[t] += gather_busy_now_[t];
   }
   profile_.force_s += omp_get_wtime() - start;
   check_overlap_guard(ratio, a, b);
@@ -360,28 +367,18 @@ int Simulation::team_size() const {
 }
 
 void Simulation::compute_forces(bool update_history, double final_kick) {
-  const std::size_t n = particles_.size();
   const int team = team_size();
   const ForceViews f = plan_forces(update_history, final_kick, team);
-  const PassSplit split{&pair_bounds_now_, &gather_bounds_now_, &pair_busy_now_, &gather_busy_now_};
   WorstOverlap worst;
   const double start = omp_get_wtime();
-  bool full_team = true;
 #pragma omp parallel num_threads(team)
   {
-    // The runtime may give fewer threads than asked (nested regions, thread limits).
-    const bool full = omp_get_num_threads() == team;
-    if (omp_get_thread_num() == 0) full_team = full;
     WorstOverlap mine;
-    if (full) force_passes(f, split, omp_get_thread_num(), mine);
+    force_passes(f, omp_get_thread_num(), omp_get_num_threads(), mine);
 #pragma omp critical
     worst.merge(mine);
   }
-  if (!full_team) {  // the same passes on this thread alone
-    pair_pass(f, 0, n, worst);
-    gather_pass(f, 0, n, worst);
-  }
-  finish_forces(full_team, start, worst.ratio, worst.a, worst.b);
+  finish_forces(start, worst.ratio, worst.a, worst.b);
 }
 
 bool Simulation::integrate_and_compute_forces(double wall_displacement) {
@@ -389,17 +386,14 @@ bool Simulation::integrate_and_compute_forces(double wall_displacement) {
   const double dt = settings_.timestep, skin = settings_.skin;
   const int team = team_size();
   const ForceViews f = plan_forces(true, 0.5 * dt, team);
-  const PassSplit split{&pair_bounds_now_, &gather_bounds_now_, &pair_busy_now_, &gather_busy_now_};
   thread_max_disp2_.assign(team, 0.0);
   WorstOverlap worst;
   const double start = omp_get_wtime();
   double forces_start = start;
-  bool full_team = true, finite = true, rebuild = needs_rebuild_;
+  bool finite = true, rebuild = needs_rebuild_;
 #pragma omp parallel num_threads(team)
   {
     const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
-    const bool full = threads == team;
-    if (thread == 0) full_team = full;
     thread_max_disp2_[thread] =
         kick_and_drift(particles_, position_at_build_.data(), n * thread / threads,
                        n * (thread + 1) / threads, dt);
@@ -416,18 +410,14 @@ bool Simulation::integrate_and_compute_forces(double wall_displacement) {
       forces_start = omp_get_wtime();
     }  // implicit barrier: every thread sees the decision
     WorstOverlap mine;
-    if (full && finite && !rebuild) force_passes(f, split, thread, mine);
+    if (finite && !rebuild) force_passes(f, thread, threads, mine);
 #pragma omp critical
     worst.merge(mine);
   }
   profile_.integrate_s += forces_start - start;
   if (!finite) report_non_finite();
   if (rebuild) return false;
-  if (!full_team) {
-    pair_pass(f, 0, n, worst);
-    gather_pass(f, 0, n, worst);
-  }
-  finish_forces(full_team, forces_start, worst.ratio, worst.a, worst.b);
+  finish_forces(forces_start, worst.ratio, worst.a, worst.b);
   return true;
 }
 

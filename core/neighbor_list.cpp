@@ -85,6 +85,16 @@ std::vector<int> neighbour_offsets_for(const CellGrid& g, const Domain& d, int c
   return scratch;
 }
 
+// The threads' pieces of a list, in thread order (so the list does not depend on the count).
+template <class T>
+void concatenate(const std::vector<std::vector<T>>& pieces, std::vector<T>& out) {
+  std::size_t size = 0;
+  for (const auto& piece : pieces) size += piece.size();
+  out.clear();
+  out.reserve(size);
+  for (const auto& piece : pieces) out.insert(out.end(), piece.begin(), piece.end());
+}
+
 struct OldContact {
   std::uint32_t partner;
   double sign;
@@ -194,17 +204,9 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
   }
   for (std::size_t i = 0; i < n; ++i) out.pair_begin[i + 1] += out.pair_begin[i];
   const std::size_t n_pairs = out.pair_begin[n];
-  out.pair_partner.clear();
-  out.pair_spring.clear();
-  out.pair_touching.clear();
-  out.pair_partner.reserve(n_pairs);
-  out.pair_spring.reserve(n_pairs);
-  out.pair_touching.reserve(n_pairs);
-  for (int t = 0; t < threads; ++t) {
-    out.pair_partner.insert(out.pair_partner.end(), partners[t].begin(), partners[t].end());
-    out.pair_spring.insert(out.pair_spring.end(), springs[t].begin(), springs[t].end());
-    out.pair_touching.insert(out.pair_touching.end(), touching[t].begin(), touching[t].end());
-  }
+  concatenate(partners, out.pair_partner);
+  concatenate(springs, out.pair_spring);
+  concatenate(touching, out.pair_touching);
   fill_pair_constants(P, out);
   out.pair_force.assign(n_pairs, Vec3::Zero());
   out.pair_partner_torque.assign(n_pairs, Vec3::Zero());
@@ -258,14 +260,9 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
     }
   }
   for (std::size_t i = 0; i < n; ++i) out.wall_begin[i + 1] += out.wall_begin[i];
-  out.wall_id.clear();
-  out.wall_spring.clear();
-  out.wall_touching.clear();
-  for (int t = 0; t < threads; ++t) {
-    out.wall_id.insert(out.wall_id.end(), wall_ids[t].begin(), wall_ids[t].end());
-    out.wall_spring.insert(out.wall_spring.end(), wall_springs[t].begin(), wall_springs[t].end());
-    out.wall_touching.insert(out.wall_touching.end(), wall_touching[t].begin(), wall_touching[t].end());
-  }
+  concatenate(wall_ids, out.wall_id);
+  concatenate(wall_springs, out.wall_spring);
+  concatenate(wall_touching, out.wall_touching);
 }
 
 }  // namespace pb

@@ -105,7 +105,7 @@ class Simulation {
   // one parallel region. Returns false (forces not computed) if the lists must be rebuilt.
   bool integrate_and_compute_forces(double wall_displacement);
   ForceViews plan_forces(bool update_history, double final_kick, int team);
-  void finish_forces(bool threads_timed, double start, double ratio, std::int64_t a, std::int64_t b);
+  void finish_forces(double start, double ratio, std::int64_t a, std::int64_t b);
   int team_size() const;
   [[noreturn]] void report_non_finite() const;
   void check_overlap_guard(double worst_ratio, std::int64_t a, std::int64_t b);

@@ -19,6 +19,8 @@ struct StepProfile {
   std::vector<double> pair_pass_s, gather_pass_s;
 
   double total_s() const { return integrate_s + rebuild_s + force_s; }
+  // A phase's seconds as a fraction of the total (0 before any step).
+  double share(double seconds) const { return total_s() > 0.0 ? seconds / total_s() : 0.0; }
   // Slowest thread's busy time over the mean: 1 is a perfect split.
   static double imbalance(const std::vector<double>& busy) {
     if (busy.size() < 2) return 1.0;

@@ -321,6 +321,22 @@ TEST(Threads, OneAndTwoThreadsGiveBitIdenticalPour) {
   EXPECT_EQ(0, std::memcmp(a.w.data(), b.w.data(), a.w.size() * sizeof(Vec3)));
 }
 
+TEST(Threads, ATeamSmallerThanPlannedStillCoversEveryParticle) {
+  // Inside an outer parallel region (nested regions disabled) the engine plans for 2 threads but
+  // the runtime gives each of its regions 1: every range must still be done, in the same order.
+  const FinalState a = pour(1);
+  FinalState b;
+  omp_set_max_active_levels(1);
+#pragma omp parallel num_threads(2)
+#pragma omp single
+  b = pour(2);
+  omp_set_num_threads(2);
+  ASSERT_EQ(a.id, b.id);
+  EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec3)));
+  EXPECT_EQ(0, std::memcmp(a.v.data(), b.v.data(), a.v.size() * sizeof(Vec3)));
+  EXPECT_EQ(0, std::memcmp(a.w.data(), b.w.data(), a.w.size() * sizeof(Vec3)));
+}
+
 // ---------------------------------------------------------------- neighbour lists
 
 TEST(NeighbourLists, TouchingPairsEqualBruteForceWithSizeRatio3p2) {
