@@ -11,7 +11,7 @@
 namespace pb {
 
 // Geometry of a touching pair, computed once (contact-physics.md "Geometry"); d = x_i - x_j
-// (minimum image), r = |d|; R* and m* come precomputed with the neighbour list.
+// (minimum image), r = |d|.
 [[gnu::always_inline]] inline ContactKinematics pair_kinematics(
     const Vec3& d, double r, double radius_i, double radius_j, double effective_radius,
     double effective_mass, const ContactParameters& p, const Vec3& relative_velocity,
@@ -34,13 +34,18 @@ namespace pb {
   return kin;
 }
 
+// R* = R_i R_j / (R_i + R_j) and m* = m_i m_j / (m_i + m_j) (contact-physics.md "Effective
+// parameters"): computed per contact inside the vectorised loop, where the two divisions cost less
+// than keeping them per candidate pair in memory.
+[[gnu::always_inline]] inline double effective_value(double a, double b) { return a * b / (a + b); }
+
 struct PairBatch {
-  static constexpr int capacity = 128;
+  static constexpr int capacity = 64;
   int size = 0;
   // Inputs, one entry per touching pair.
   alignas(64) double dx[capacity], dy[capacity], dz[capacity];  // x_i - x_j, minimum image
   alignas(64) double radius_i[capacity], radius_j[capacity];
-  alignas(64) double effective_radius[capacity], effective_mass[capacity];
+  alignas(64) double mass_i[capacity], mass_j[capacity];
   alignas(64) double vx[capacity], vy[capacity], vz[capacity];  // v_i - v_j
   alignas(64) double wix[capacity], wiy[capacity], wiz[capacity];
   alignas(64) double wjx[capacity], wjy[capacity], wjz[capacity];
@@ -62,7 +67,8 @@ inline void evaluate_pair_run(PairBatch& b, int begin, int end, const ContactPar
     const Vec3 d(b.dx[c], b.dy[c], b.dz[c]);
     const double r = std::sqrt(d.squaredNorm());
     const ContactKinematics kin = pair_kinematics(
-        d, r, b.radius_i[c], b.radius_j[c], b.effective_radius[c], b.effective_mass[c], p,
+        d, r, b.radius_i[c], b.radius_j[c], effective_value(b.radius_i[c], b.radius_j[c]),
+        effective_value(b.mass_i[c], b.mass_j[c]), p,
         Vec3(b.vx[c], b.vy[c], b.vz[c]), Vec3(b.wix[c], b.wiy[c], b.wiz[c]),
         Vec3(b.wjx[c], b.wjy[c], b.wjz[c]));
     const ContactResult res = evaluate_contact(kin, p, Vec3(b.sx[c], b.sy[c], b.sz[c]), dt);

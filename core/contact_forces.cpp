@@ -1,5 +1,6 @@
-// The force pass of one step: every contact's force and torque, gathered per particle in a fixed
-// order (own pairs, pairs as partner, walls, gravity), so results do not depend on thread count.
+// The force pass of one step: every contact's force and torque, summed per particle in a fixed
+// order (own pairs, pairs as partner with the lower particle falling, walls, gravity), so results
+// do not depend on thread count.
 // A step that needs no list rebuild runs its integration and both passes in one parallel region.
 #include <omp.h>
 
@@ -62,9 +63,10 @@ struct WorstOverlap {
   void offer(double r, std::int64_t ia, std::int64_t ib) {
     if (beats(r, ia, ib)) { ratio = r; a = ia; b = ib; }
   }
-  // overlap / radius, divided only when it may be the largest: the margin is far above rounding.
-  void offer(double overlap, double radius, std::int64_t ia, std::int64_t ib) {
-    if (overlap >= ratio * radius * (1.0 - 1e-9)) offer(overlap / radius, ia, ib);
+  // overlap / radius of slots i and j (j < 0: a wall), divided and looked up only when it may be
+  // the largest: the margin is far above rounding.
+  void offer(double overlap, double radius, std::size_t i, std::int64_t j, const std::int64_t* id) {
+    if (overlap >= ratio * radius * (1.0 - 1e-9)) offer(overlap / radius, id[i], j < 0 ? -1 : id[j]);
   }
   void merge(const WorstOverlap& other) { offer(other.ratio, other.a, other.b); }
 };
@@ -89,7 +91,6 @@ struct ForceViews {
   const std::uint32_t* __restrict pair_begin;
   const std::uint32_t* __restrict partner;
   Vec3* __restrict spring;
-  const PairConstants* __restrict constants;
   std::uint8_t* __restrict touching;
   Vec3* __restrict pair_force;
   Vec3* __restrict partner_torque;
@@ -134,7 +135,6 @@ ForceViews make_views(Particles& P, ContactLists& L) {
   f.pair_begin = L.pair_begin.data();
   f.partner = L.pair_partner.data();
   f.spring = L.pair_spring.data();
-  f.constants = L.pair_constants.data();
   f.touching = L.pair_touching.data();
   f.pair_force = L.pair_force.data();
   f.partner_torque = L.pair_partner_torque.data();
@@ -147,10 +147,15 @@ ForceViews make_views(Particles& P, ContactLists& L) {
   return f;
 }
 
-// Pass 1 over particles [begin, end): every pair once, grouped by its lower index i. The touching
-// pairs of consecutive particles are gathered into a batch, evaluated by one vectorised loop
-// (contact_batch.hpp) and written back in pair order: force[i] sums its pairs in the same order as
-// one loop would. The force on the partner is stored for pass 2.
+// Pass 1 over particles [begin, end), from the last to the first: every pair once, grouped by its
+// lower index i. The touching pairs of consecutive particles are gathered into a batch, evaluated
+// by one vectorised loop (contact_batch.hpp) and written back in the order they were gathered.
+// The reaction on a partner inside the range is added to it at once; for a partner beyond `end`
+// (another thread's range) it is stored with the pair and added by pass 2.
+//
+// Why backwards: a particle's force then sums its own pairs first and then its pairs as partner
+// with i falling, from this range and then (in pass 2) from the ranges below. That order does not
+// depend on where the ranges are cut, so the trajectory is the same for any thread count.
 void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOverlap& worst) {
   const Vec3* __restrict x = f.x;
   const Vec3* v = f.velocity;
@@ -159,29 +164,37 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOve
   const std::uint32_t* __restrict partner = f.partner;
   Vec3* __restrict spring = f.spring;
   std::uint8_t* __restrict touching = f.touching;
+  Vec3* __restrict force = f.force;
+  Vec3* __restrict torque = f.torque;
   const Domain domain = f.domain;
   PairBatch batch;
   auto flush = [&] {
     evaluate_pair_batch(batch, f.dt);
     for (int c = 0; c < batch.size; ++c) {
-      const std::uint32_t p = batch.pair[c], i = batch.particle[c];
-      const Vec3 force(batch.fx[c], batch.fy[c], batch.fz[c]);
+      const std::uint32_t p = batch.pair[c], i = batch.particle[c], j = partner[p];
+      const Vec3 force_on_i(batch.fx[c], batch.fy[c], batch.fz[c]);
+      const Vec3 torque_on_j(batch.tjx[c], batch.tjy[c], batch.tjz[c]);
       spring[p] = Vec3(batch.sx[c], batch.sy[c], batch.sz[c]);
       touching[p] = 1;
-      f.pair_force[p] = force;
-      f.partner_torque[p] = Vec3(batch.tjx[c], batch.tjy[c], batch.tjz[c]);
-      f.force[i] += force;
-      f.torque[i] += Vec3(batch.tix[c], batch.tiy[c], batch.tiz[c]);
-      worst.offer(batch.overlap[c], std::min(batch.radius_i[c], batch.radius_j[c]), f.id[i],
-                  f.id[partner[p]]);
+      force[i] += force_on_i;
+      torque[i] += Vec3(batch.tix[c], batch.tiy[c], batch.tiz[c]);
+      if (j < end) {
+        force[j] -= force_on_i;
+        torque[j] += torque_on_j;
+      } else {
+        f.pair_force[p] = force_on_i;
+        f.partner_torque[p] = torque_on_j;
+      }
+      worst.offer(batch.overlap[c], std::min(batch.radius_i[c], batch.radius_j[c]), i, j, f.id);
     }
     batch.size = 0;
   };
-  constexpr std::uint32_t chunk = 64;  // candidates scanned at once; fits the batch after a flush
+  constexpr std::uint32_t chunk = 32;  // candidates scanned at once; fits the batch after a flush
   static_assert(chunk <= PairBatch::capacity);
-  for (std::size_t i = begin; i < end; ++i) {
-    f.force[i].setZero();
-    f.torque[i].setZero();
+  for (std::size_t i = end; i-- > begin;) {
+    // Nothing has reached i yet: its partners as lower index come later in this loop.
+    force[i].setZero();
+    torque[i].setZero();
     const Vec3 x_i = x[i];
     const double r_i = radius[i];
     for (std::uint32_t start = f.pair_begin[i]; start < f.pair_begin[i + 1]; start += chunk) {
@@ -204,7 +217,8 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOve
         if (!touches & (touching[p] != 0)) {  // the contact opened: drop its history (rare)
           touching[p] = 0;
           spring[p].setZero();
-          f.pair_force[p].setZero();  // the gather adds every pair's stored force
+          // Pass 2 adds the stored reaction of every pair it reads: zero while not touching.
+          f.pair_force[p].setZero();
           f.partner_torque[p].setZero();
         }
       }
@@ -215,8 +229,8 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOve
         batch.params[c] = &f.table->pair(f.material[i], f.material[j]);
         batch.radius_i[c] = r_i;
         batch.radius_j[c] = radius[j];
-        batch.effective_radius[c] = f.constants[p].effective_radius;
-        batch.effective_mass[c] = f.constants[p].effective_mass;
+        batch.mass_i[c] = f.mass[i];
+        batch.mass_j[c] = f.mass[j];
         batch.vx[c] = dv.x();
         batch.vy[c] = dv.y();
         batch.vz[c] = dv.z();
@@ -236,13 +250,19 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOve
   flush();
 }
 
-// Pass 2 over particles [begin, end): pairs as partner, walls, gravity, and the final kick.
+// Pass 2 over particles [begin, end): the reactions pass 1 stored for partners in a higher range
+// (pairs with i below the first particle of the partner's pass-1 range, added with i falling),
+// walls, gravity, and the final kick.
 void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOverlap& worst) {
   const std::vector<Wall>& walls = *f.walls;
+  int range = 0;  // pass-1 range of particle i
   for (std::size_t i = begin; i < end; ++i) {
+    while (i >= f.pair_bounds[range + 1]) ++range;
+    const std::uint32_t first_in_range = f.pair_begin[f.pair_bounds[range]];
     Vec3 force = f.force[i], torque = f.torque[i];
-    for (std::uint32_t k = f.reverse_begin[i]; k < f.reverse_begin[i + 1]; ++k) {
-      // Pairs that do not touch hold zero force and torque (set when the contact opens).
+    std::uint32_t k = f.reverse_begin[i];  // reverse pairs rise with p, so with their lower index
+    while (k < f.reverse_begin[i + 1] && f.reverse_pair[k] < first_in_range) ++k;
+    while (k-- > f.reverse_begin[i]) {
       const std::uint32_t p = f.reverse_pair[k];
       force -= f.pair_force[p];
       torque += f.partner_torque[p];
@@ -265,7 +285,7 @@ void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstO
       f.wall_touching[e] = 1;
       force += res.force_on_i;
       torque += res.torque_on_i;
-      worst.offer(kin.geometry.overlap, f.radius[i], f.id[i], -1);
+      worst.offer(kin.geometry.overlap, f.radius[i], i, -1, f.id);
     }
     force += f.mass[i] * f.gravity;
     f.force[i] = force;

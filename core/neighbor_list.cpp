@@ -16,16 +16,17 @@ int CellGrid::cell_of(const Vec3& x) const {
   return (c[2] * cells[1] + c[1]) * cells[0] + c[0];
 }
 
-void fill_pair_constants(const Particles& P, ContactLists& L) {
-  L.pair_constants.resize(L.pair_partner.size());
-  const std::size_t n = L.pair_begin.empty() ? 0 : L.pair_begin.size() - 1;
-#pragma omp parallel for schedule(static) if (n >= 1000)
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t p = L.pair_begin[i]; p < L.pair_begin[i + 1]; ++p) {
-      const std::uint32_t j = L.pair_partner[p];
-      L.pair_constants[p] = {P.radius[i] * P.radius[j] / (P.radius[i] + P.radius[j]),
-                             P.mass[i] * P.mass[j] / (P.mass[i] + P.mass[j])};
-    }
+std::int64_t CellGrid::memory_order(const Vec3& x) const {
+  // The axis with the most cells varies slowest: a thin, long bed then keeps each particle's
+  // neighbour cells within one short cross-section of the particle arrays.
+  std::array<int, 3> axes{0, 1, 2};
+  std::stable_sort(axes.begin(), axes.end(), [&](int a, int b) { return cells[a] > cells[b]; });
+  std::int64_t key = 0;
+  for (int a : axes) {
+    const int k = static_cast<int>(std::floor((x[a] - origin[a]) / cell_size[a]));
+    key = key * cells[a] + std::clamp(k, 0, cells[a] - 1);
+  }
+  return key;
 }
 
 int short_periodic_axis(const Domain& domain, double largest_radius, double skin) {
@@ -207,7 +208,6 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
   concatenate(partners, out.pair_partner);
   concatenate(springs, out.pair_spring);
   concatenate(touching, out.pair_touching);
-  fill_pair_constants(P, out);
   out.pair_force.assign(n_pairs, Vec3::Zero());
   out.pair_partner_torque.assign(n_pairs, Vec3::Zero());
 

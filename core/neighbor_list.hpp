@@ -12,20 +12,12 @@
 
 namespace pb {
 
-// Constants of a candidate pair, computed when the lists are built: R* and m* (contact-physics.md
-// "Effective parameters") would otherwise cost two divisions per contact per step.
-struct PairConstants {
-  double effective_radius = 0.0;  // R* = R_i R_j / (R_i + R_j)
-  double effective_mass = 0.0;    // m* = m_i m_j / (m_i + m_j)
-};
-
 struct ContactLists {
   // Pairs (i, partner) with i < partner, for i in [pair_begin[i], pair_begin[i+1]).
   std::vector<std::uint32_t> pair_begin;
   std::vector<std::uint32_t> pair_partner;
   std::vector<Vec3> pair_spring;            // tangential history xi of i relative to partner
   std::vector<std::uint8_t> pair_touching;  // in contact at the last force evaluation
-  std::vector<PairConstants> pair_constants;
   // Written by the force pass, read by the gather: force on i and torque on the partner; both
   // are zero while the pair does not touch, so the gather needs no branch.
   std::vector<Vec3> pair_force;
@@ -42,14 +34,13 @@ struct ContactLists {
   std::size_t pair_count() const { return pair_partner.size(); }
 };
 
-// Fills lists.pair_constants from the particles' radii and masses.
-void fill_pair_constants(const Particles& particles, ContactLists& lists);
-
 struct CellGrid {
   Vec3 origin;
   Vec3 cell_size;
   std::array<int, 3> cells{1, 1, 1};
   int cell_of(const Vec3& x) const;
+  // Key of the cell of x in the order particles are kept in memory (see rebuild's spatial sort).
+  std::int64_t memory_order(const Vec3& x) const;
   int count() const { return cells[0] * cells[1] * cells[2]; }
 };
 

@@ -102,8 +102,8 @@ void Simulation::rebuild() {
   }
   // Spatial sort every sort_interval rebuilds keeps neighbours close in memory.
   if (settings_.sort_interval > 0 && rebuilds_ % settings_.sort_interval == 0) {
-    std::vector<int> cell(n);
-    for (auto i : old_index) cell[i] = grid_.cell_of(particles_.position[i]);
+    std::vector<std::int64_t> cell(n);
+    for (auto i : old_index) cell[i] = grid_.memory_order(particles_.position[i]);
     std::stable_sort(old_index.begin(), old_index.end(),
                      [&](std::uint32_t a, std::uint32_t b) { return cell[a] < cell[b]; });
   }
@@ -236,7 +236,7 @@ std::size_t Simulation::memory_bytes() const {
          bytes_of(P.inverse_mass) + bytes_of(P.inverse_inertia) + bytes_of(P.material) +
          bytes_of(P.id) + bytes_of(position_at_build_) + bytes_of(L.pair_begin) +
          bytes_of(L.pair_partner) + bytes_of(L.pair_spring) + bytes_of(L.pair_touching) +
-         bytes_of(L.pair_constants) + bytes_of(L.pair_force) + bytes_of(L.pair_partner_torque) +
+         bytes_of(L.pair_force) + bytes_of(L.pair_partner_torque) +
          bytes_of(L.reverse_begin) + bytes_of(L.reverse_pair) + bytes_of(L.wall_begin) +
          bytes_of(L.wall_id) + bytes_of(L.wall_spring) + bytes_of(L.wall_touching);
 }

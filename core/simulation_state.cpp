@@ -103,7 +103,6 @@ void Simulation::restore_state(const SimulationState& s) {
   L.wall_touching = s.wall_touching;
   L.wall_id = s.wall_id;
   // Scratch of the force pass: written for every touching pair before it is read, zero for the rest.
-  fill_pair_constants(particles_, L);
   L.pair_force.assign(L.pair_partner.size(), Vec3::Zero());
   L.pair_partner_torque.assign(L.pair_partner.size(), Vec3::Zero());
   lists_ = std::move(L);

@@ -73,8 +73,8 @@ TEST(PairBatch, EveryLaneEqualsTheScalarLawsToTheBit) {
     const int c = batch->size++;
     batch->dx[c] = k.d.x(), batch->dy[c] = k.d.y(), batch->dz[c] = k.d.z();
     batch->radius_i[c] = k.radius_i, batch->radius_j[c] = k.radius_j;
-    batch->effective_radius[c] = k.radius_i * k.radius_j / (k.radius_i + k.radius_j);
-    batch->effective_mass[c] = 1e-10 * k.radius_i / (k.radius_i + k.radius_j);
+    batch->mass_i[c] = 3e-11 * k.radius_i / k.radius_j;
+    batch->mass_j[c] = 3e-11 * k.radius_j / k.radius_i;
     batch->vx[c] = k.relative_velocity.x(), batch->vy[c] = k.relative_velocity.y();
     batch->vz[c] = k.relative_velocity.z();
     batch->wix[c] = k.spin_i.x(), batch->wiy[c] = k.spin_i.y(), batch->wiz[c] = k.spin_i.z();
@@ -89,8 +89,10 @@ TEST(PairBatch, EveryLaneEqualsTheScalarLawsToTheBit) {
     const Contact& k = contacts[c];
     const double r = std::sqrt(k.d.squaredNorm());
     const pb::ContactKinematics kin =
-        pb::pair_kinematics(k.d, r, k.radius_i, k.radius_j, batch->effective_radius[c],
-                            batch->effective_mass[c], *k.params, k.relative_velocity, k.spin_i, k.spin_j);
+        pb::pair_kinematics(k.d, r, k.radius_i, k.radius_j,
+                            k.radius_i * k.radius_j / (k.radius_i + k.radius_j),
+                            batch->mass_i[c] * batch->mass_j[c] / (batch->mass_i[c] + batch->mass_j[c]),
+                            *k.params, k.relative_velocity, k.spin_i, k.spin_j);
     const pb::ContactResult want = pb::evaluate_contact(kin, *k.params, k.spring, dt);
     const Vec3 got_f(batch->fx[c], batch->fy[c], batch->fz[c]);
     const Vec3 got_ti(batch->tix[c], batch->tiy[c], batch->tiz[c]);

@@ -12,7 +12,9 @@
 #include <utility>
 #include <vector>
 
+#include "core/contact_batch.hpp"
 #include "core/insertion.hpp"
+#include "core/material.hpp"
 #include "core/simulation.hpp"
 #include "support/verification.hpp"
 
@@ -339,26 +341,22 @@ TEST(Threads, ATeamSmallerThanPlannedStillCoversEveryParticle) {
 
 // ---------------------------------------------------------------- neighbour lists
 
-TEST(NeighbourLists, TouchingPairsEqualBruteForceWithSizeRatio3p2) {
-  omp_set_num_threads(2);
-  // A soft material (E 2 MPa) so that the random initial overlaps release little energy.
-  pb::Material m = pbtest::paper_material();
-  m.youngs_modulus = 2e6;
-  const double L = 250e-6;
-  pb::SimulationSettings s = periodic_box(L, 4e-8);
-  s.max_overlap_fraction = 1.0;  // a dense random packing, not a physical run
-  s.sort_interval = 3;
-  pb::Simulation sim({m}, {}, s);
-  // A random aggregate: each new sphere is placed touching a random earlier one (overlap up to
-  // 20 % of the smaller radius, random direction) unless it overlaps any other by more than that;
-  // one in ten is placed anywhere. Many contacts, many cells, periodic images included.
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> u(0.0, 1.0), v(-0.5, 0.5);
+// A random aggregate in a periodic box of edge L: each new sphere is placed touching a random
+// earlier one (overlap up to 20 % of the smaller radius, random direction) unless it overlaps any
+// other by more than that; one in ten is placed anywhere. Many contacts, many cells, periodic
+// images included; radii 21 and 6.5 um (42 and 13 um, about 1:4 in number).
+struct Aggregate {
+  std::vector<Vec3> x;
+  std::vector<double> r;
+};
+
+Aggregate random_aggregate(double L, std::size_t count, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> gauss;
   std::vector<Vec3> xs;
   std::vector<double> rs;
-  for (int k = 0; k < 200000 && xs.size() < 800; ++k) {
-    const double r = (k % 5 == 0) ? 21e-6 : 6.5e-6;  // 42 and 13 um, about 1:4 in number
+  for (int k = 0; k < 200000 && xs.size() < count; ++k) {
+    const double r = (k % 5 == 0) ? 21e-6 : 6.5e-6;
     Vec3 x;
     if (xs.empty() || k % 10 == 0) {
       x = Vec3(u(rng), u(rng), u(rng)) * L;
@@ -378,6 +376,24 @@ TEST(NeighbourLists, TouchingPairsEqualBruteForceWithSizeRatio3p2) {
     xs.push_back(x);
     rs.push_back(r);
   }
+  return {xs, rs};
+}
+
+TEST(NeighbourLists, TouchingPairsEqualBruteForceWithSizeRatio3p2) {
+  omp_set_num_threads(2);
+  // A soft material (E 2 MPa) so that the random initial overlaps release little energy.
+  pb::Material m = pbtest::paper_material();
+  m.youngs_modulus = 2e6;
+  const double L = 250e-6;
+  pb::SimulationSettings s = periodic_box(L, 4e-8);
+  s.max_overlap_fraction = 1.0;  // a dense random packing, not a physical run
+  s.sort_interval = 3;
+  pb::Simulation sim({m}, {}, s);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> v(-0.5, 0.5);
+  const Aggregate agg = random_aggregate(L, 800, rng);
+  const std::vector<Vec3>& xs = agg.x;
+  const std::vector<double>& rs = agg.r;
   for (std::size_t k = 0; k < xs.size(); ++k)
     sim.add_particle(xs[k], 2 * rs[k], 0, Vec3(v(rng), v(rng), v(rng)));
   sim.prepare();
@@ -405,6 +421,79 @@ TEST(NeighbourLists, TouchingPairsEqualBruteForceWithSizeRatio3p2) {
   EXPECT_GT(min_touching, 400u);
   EXPECT_GT(mixed_pairs, 100u);  // 13-42 um contacts, the case a too-small cell would miss
   EXPECT_GT(sim.rebuild_count(), 5);
+}
+
+// ---------------------------------------------------------------- force assembly
+
+// Every particle's force and torque at the first evaluation (springs zero, no history increment)
+// equals the brute-force O(N^2) sum of the pair law over all touching pairs, each pair's force
+// added to both particles, plus gravity. On two threads the particles are cut into two ranges, so
+// pairs across the cut take the stored-reaction path of pass 2.
+struct ForceCheck {
+  double force_error = 0.0, torque_error = 0.0;  // largest per-particle difference, relative
+  std::size_t touching = 0;
+};
+
+ForceCheck brute_force_check(int threads) {
+  omp_set_num_threads(threads);
+  pb::Material m = pbtest::paper_material();
+  m.youngs_modulus = 2e6;
+  const double L = 250e-6;
+  pb::SimulationSettings s = periodic_box(L, 4e-8);
+  s.gravity.initial = Vec3(1.0, -2.0, -9.81);
+  s.max_overlap_fraction = 1.0;
+  s.min_particles_for_threads = 0;
+  pb::Simulation sim({m}, {}, s);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> v(-0.5, 0.5);
+  const Aggregate agg = random_aggregate(L, 800, rng);
+  for (std::size_t k = 0; k < agg.x.size(); ++k)
+    sim.add_particle(agg.x[k], 2 * agg.r[k], 0, Vec3(v(rng), v(rng), v(rng)),
+                     Vec3(v(rng), v(rng), v(rng)) * 2e5);
+  sim.prepare();
+  const auto& P = sim.particles();
+  const std::size_t n = P.size();
+  const pb::ContactParameters params = pb::particle_pair_parameters(m, m);
+  std::vector<Vec3> force(n), torque(n, Vec3::Zero());
+  for (std::size_t i = 0; i < n; ++i) force[i] = P.mass[i] * s.gravity.initial;
+  ForceCheck out;
+  double largest_force = 0.0, largest_torque = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      Vec3 d = P.position[i] - P.position[j];
+      for (int a = 0; a < 3; ++a) d[a] -= L * std::round(d[a] / L);
+      const double r = d.norm(), ri = P.radius[i], rj = P.radius[j];
+      if (!(r < ri + rj)) continue;
+      const pb::ContactKinematics kin = pb::pair_kinematics(
+          d, r, ri, rj, ri * rj / (ri + rj), P.mass[i] * P.mass[j] / (P.mass[i] + P.mass[j]), params,
+          P.velocity[i] - P.velocity[j], P.angular_velocity[i], P.angular_velocity[j]);
+      const pb::ContactResult res = pb::evaluate_contact(kin, params, Vec3::Zero(), 0.0);
+      force[i] += res.force_on_i;
+      force[j] -= res.force_on_i;
+      torque[i] += res.torque_on_i;
+      torque[j] += res.torque_on_j;
+      largest_force = std::max(largest_force, res.force_on_i.norm());
+      largest_torque = std::max({largest_torque, res.torque_on_i.norm(), res.torque_on_j.norm()});
+      ++out.touching;
+    }
+  for (std::size_t i = 0; i < n; ++i) {
+    out.force_error = std::max(out.force_error, (P.force[i] - force[i]).norm() / largest_force);
+    out.torque_error = std::max(out.torque_error, (P.torque[i] - torque[i]).norm() / largest_torque);
+  }
+  omp_set_num_threads(2);
+  return out;
+}
+
+TEST(ForceAssembly, EveryParticleGetsTheBruteForceSumOfItsContacts) {
+  for (int threads : {1, 2}) {
+    const ForceCheck c = brute_force_check(threads);
+    std::printf("[verify] force assembly, %d thread(s): %zu touching pairs, force error %.2e, torque error %.2e\n",
+                threads, c.touching, c.force_error, c.torque_error);
+    EXPECT_GT(c.touching, 400u);
+    // Sums of a dozen terms in another order: a few ulps of the largest contact force.
+    EXPECT_LT(c.force_error, 1e-13) << threads << " thread(s)";
+    EXPECT_LT(c.torque_error, 1e-13) << threads << " thread(s)";
+  }
 }
 
 // A cohesive pair whose contact slides (tangential relative velocity 1 m/s, mu = 0.05) with the
