@@ -18,8 +18,9 @@ struct ContactLists {
   std::vector<std::uint32_t> pair_partner;
   std::vector<Vec3> pair_spring;            // tangential history xi of i relative to partner
   std::vector<std::uint8_t> pair_touching;  // in contact at the last force evaluation
-  // Written by the force pass, read by the gather: force on i and torque on the partner; both
-  // are zero while the pair does not touch, so the gather needs no branch.
+  // Force on i and torque on the partner, stored by pass 1 for a partner in another thread's
+  // range and added to it by pass 2 (contact_forces.cpp); zero while the pair does not touch, so
+  // pass 2 needs no branch. Pairs within one range leave them untouched (and stale).
   std::vector<Vec3> pair_force;
   std::vector<Vec3> pair_partner_torque;
   // For each particle, the pairs where it is the partner, in increasing pair order.
