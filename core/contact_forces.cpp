@@ -92,8 +92,7 @@ struct ForceViews {
   const std::uint32_t* __restrict partner;
   Vec3* __restrict spring;
   std::uint8_t* __restrict touching;
-  Vec3* __restrict pair_force;
-  Vec3* __restrict partner_torque;
+  std::uint32_t* __restrict reaction_slot;
   const std::uint32_t* __restrict reverse_begin;
   const std::uint32_t* __restrict reverse_pair;
   const std::uint32_t* __restrict wall_begin;
@@ -115,6 +114,7 @@ struct ForceViews {
   const std::size_t* gather_bounds;
   double* pair_busy;
   double* gather_busy;
+  RangeReactions* reactions;  // one buffer per range
 };
 
 namespace {
@@ -136,8 +136,7 @@ ForceViews make_views(Particles& P, ContactLists& L) {
   f.partner = L.pair_partner.data();
   f.spring = L.pair_spring.data();
   f.touching = L.pair_touching.data();
-  f.pair_force = L.pair_force.data();
-  f.partner_torque = L.pair_partner_torque.data();
+  f.reaction_slot = L.pair_reaction_slot.data();
   f.reverse_begin = L.reverse_begin.data();
   f.reverse_pair = L.reverse_pair.data();
   f.wall_begin = L.wall_begin.data();
@@ -147,16 +146,25 @@ ForceViews make_views(Particles& P, ContactLists& L) {
   return f;
 }
 
+// Out of line: the few pairs across ranges keep the allocation path out of pass 1's loop.
+[[gnu::noinline]] void store_reaction(std::vector<PairReaction>& stored, std::uint32_t& slot,
+                                      const Vec3& force_on_i, const Vec3& torque_on_partner) {
+  slot = static_cast<std::uint32_t>(stored.size());
+  stored.push_back({force_on_i, torque_on_partner});
+}
+
 // Pass 1 over particles [begin, end), from the last to the first: every pair once, grouped by its
 // lower index i. The touching pairs of consecutive particles are gathered into a batch, evaluated
 // by one vectorised loop (contact_batch.hpp) and written back in the order they were gathered.
 // The reaction on a partner inside the range is added to it at once; for a partner beyond `end`
-// (another thread's range) it is stored with the pair and added by pass 2.
+// (another thread's range) it is stored in `stored`, its index in the pair's reaction slot, and
+// pass 2 adds it.
 //
 // Why backwards: a particle's force then sums its own pairs first and then its pairs as partner
 // with i falling, from this range and then (in pass 2) from the ranges below. That order does not
 // depend on where the ranges are cut, so the trajectory is the same for any thread count.
-void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOverlap& worst) {
+void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
+               std::vector<PairReaction>& stored, WorstOverlap& worst) {
   const Vec3* __restrict x = f.x;
   const Vec3* v = f.velocity;
   const Vec3* w = f.spin;
@@ -164,6 +172,7 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOve
   const std::uint32_t* __restrict partner = f.partner;
   Vec3* __restrict spring = f.spring;
   std::uint8_t* __restrict touching = f.touching;
+  std::uint32_t* __restrict reaction_slot = f.reaction_slot;
   Vec3* __restrict force = f.force;
   Vec3* __restrict torque = f.torque;
   const Domain domain = f.domain;
@@ -182,13 +191,13 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOve
         force[j] -= force_on_i;
         torque[j] += torque_on_j;
       } else {
-        f.pair_force[p] = force_on_i;
-        f.partner_torque[p] = torque_on_j;
+        store_reaction(stored, reaction_slot[p], force_on_i, torque_on_j);
       }
       worst.offer(batch.overlap[c], std::min(batch.radius_i[c], batch.radius_j[c]), i, j, f.id);
     }
     batch.size = 0;
   };
+  stored.clear();  // keeps its capacity: no allocation once the buffer has grown
   constexpr std::uint32_t chunk = 32;  // candidates scanned at once; fits the batch after a flush
   static_assert(chunk <= PairBatch::capacity);
   for (std::size_t i = end; i-- > begin;) {
@@ -217,9 +226,6 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOve
         if (!touches & (touching[p] != 0)) {  // the contact opened: drop its history (rare)
           touching[p] = 0;
           spring[p].setZero();
-          // Pass 2 adds the stored reaction of every pair it reads: zero while not touching.
-          f.pair_force[p].setZero();
-          f.partner_torque[p].setZero();
         }
       }
       for (int c = batch.size; c < m; ++c) {
@@ -251,8 +257,8 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOve
 }
 
 // Pass 2 over particles [begin, end): the reactions pass 1 stored for partners in a higher range
-// (pairs with i below the first particle of the partner's pass-1 range, added with i falling),
-// walls, gravity, and the final kick.
+// (pairs with i below the first particle of the partner's pass-1 range, added with i falling, each
+// read from the buffer of the range that holds i), walls, gravity, and the final kick.
 void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOverlap& worst) {
   const std::vector<Wall>& walls = *f.walls;
   int range = 0;  // pass-1 range of particle i
@@ -262,10 +268,14 @@ void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstO
     Vec3 force = f.force[i], torque = f.torque[i];
     std::uint32_t k = f.reverse_begin[i];  // reverse pairs rise with p, so with their lower index
     while (k < f.reverse_begin[i + 1] && f.reverse_pair[k] < first_in_range) ++k;
+    int source = range;  // the pass-1 range of the pair's lower particle, falling with p
     while (k-- > f.reverse_begin[i]) {
       const std::uint32_t p = f.reverse_pair[k];
-      force -= f.pair_force[p];
-      torque += f.partner_torque[p];
+      if (!f.touching[p]) continue;  // pass 1 stored a reaction for every touching one
+      while (p < f.pair_begin[f.pair_bounds[source]]) --source;
+      const PairReaction& reaction = f.reactions[source].items[f.reaction_slot[p]];
+      force -= reaction.force_on_i;
+      torque += reaction.torque_on_partner;
     }
     for (std::uint32_t e = f.wall_begin[i]; e < f.wall_begin[i + 1]; ++e) {
       const std::uint16_t k = f.wall_id[e];
@@ -303,7 +313,7 @@ void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstO
 void force_passes(const ForceViews& f, int thread, int threads, WorstOverlap& mine) {
   for (int r = thread; r < f.ranges; r += threads) {
     const double start = omp_get_wtime();
-    pair_pass(f, f.pair_bounds[r], f.pair_bounds[r + 1], mine);
+    pair_pass(f, f.pair_bounds[r], f.pair_bounds[r + 1], f.reactions[r].items, mine);
     f.pair_busy[r] = omp_get_wtime() - start;
   }
 #pragma omp barrier  // pass 2 reads the partner forces of pairs that other threads own
@@ -357,6 +367,7 @@ ForceViews Simulation::plan_forces(bool update_history, double final_kick, int t
     pair_bounds_now_[t] = work_split(f.pair_begin, nullptr, n, pair_split_.bound(t, team));
     gather_bounds_now_[t] = work_split(f.reverse_begin, f.wall_begin, n, gather_split_.bound(t, team));
   }
+  if (reactions_now_.size() < static_cast<std::size_t>(team)) reactions_now_.resize(team);
   pair_busy_now_.assign(team, 0.0);
   gather_busy_now_.assign(team, 0.0);
   f.ranges = team;
@@ -364,6 +375,7 @@ ForceViews Simulation::plan_forces(bool update_history, double final_kick, int t
   f.gather_bounds = gather_bounds_now_.data();
   f.pair_busy = pair_busy_now_.data();
   f.gather_busy = gather_busy_now_.data();
+  f.reactions = reactions_now_.data();
   return f;
 }
 

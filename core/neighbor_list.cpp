@@ -7,25 +7,24 @@
 
 namespace pb {
 
-int CellGrid::cell_of(const Vec3& x) const {
-  int c[3];
+std::array<int, 3> CellGrid::cell_coordinates(const Vec3& x) const {
+  std::array<int, 3> c;
   for (int a = 0; a < 3; ++a) {
     const int k = static_cast<int>(std::floor((x[a] - origin[a]) / cell_size[a]));
     c[a] = std::clamp(k, 0, cells[a] - 1);
   }
+  return c;
+}
+
+int CellGrid::cell_of(const Vec3& x) const {
+  const std::array<int, 3> c = cell_coordinates(x);
   return (c[2] * cells[1] + c[1]) * cells[0] + c[0];
 }
 
 std::int64_t CellGrid::memory_order(const Vec3& x) const {
-  // The axis with the most cells varies slowest: a thin, long bed then keeps each particle's
-  // neighbour cells within one short cross-section of the particle arrays.
-  std::array<int, 3> axes{0, 1, 2};
-  std::stable_sort(axes.begin(), axes.end(), [&](int a, int b) { return cells[a] > cells[b]; });
+  const std::array<int, 3> c = cell_coordinates(x);
   std::int64_t key = 0;
-  for (int a : axes) {
-    const int k = static_cast<int>(std::floor((x[a] - origin[a]) / cell_size[a]));
-    key = key * cells[a] + std::clamp(k, 0, cells[a] - 1);
-  }
+  for (int a : axes_slowest_first) key = key * cells[a] + c[a];
   return key;
 }
 
@@ -53,6 +52,10 @@ CellGrid make_cell_grid(const Domain& domain, double min_cell_size) {
     for (int a = 0; a < 3; ++a) g.cells[a] = std::max(1, static_cast<int>(g.cells[a] / shrink));
   }
   for (int a = 0; a < 3; ++a) g.cell_size[a] = L[a] / g.cells[a];
+  // The axis with the most cells varies slowest in memory: a thin, long bed then keeps each
+  // particle's neighbour cells within one short cross-section of the particle arrays.
+  std::stable_sort(g.axes_slowest_first.begin(), g.axes_slowest_first.end(),
+                   [&](int a, int b) { return g.cells[a] > g.cells[b]; });
   return g;
 }
 
@@ -208,8 +211,7 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
   concatenate(partners, out.pair_partner);
   concatenate(springs, out.pair_spring);
   concatenate(touching, out.pair_touching);
-  out.pair_force.assign(n_pairs, Vec3::Zero());
-  out.pair_partner_torque.assign(n_pairs, Vec3::Zero());
+  out.pair_reaction_slot.assign(n_pairs, ContactLists::no_reaction);
 
   // Reverse incidence: pairs where each particle is the partner, in increasing pair index.
   out.reverse_begin.assign(n + 1, 0);

@@ -3,6 +3,7 @@
 // The pair list is a half list grouped by the lower particle index; its tangential springs
 // survive rebuilds (matched by particle, sign-corrected if the pair's order flips) and are dropped
 // when a contact opens. Particle-wall candidates are a second list grouped by particle.
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -18,11 +19,11 @@ struct ContactLists {
   std::vector<std::uint32_t> pair_partner;
   std::vector<Vec3> pair_spring;            // tangential history xi of i relative to partner
   std::vector<std::uint8_t> pair_touching;  // in contact at the last force evaluation
-  // Force on i and torque on the partner, stored by pass 1 for a partner in another thread's
-  // range and added to it by pass 2 (contact_forces.cpp); zero while the pair does not touch, so
-  // pass 2 needs no branch. Pairs within one range leave them untouched (and stale).
-  std::vector<Vec3> pair_force;
-  std::vector<Vec3> pair_partner_torque;
+  // For a touching pair whose partner lies in a higher thread range of pass 1 (contact_forces.cpp):
+  // where pass 1 stored its reaction this step in its range's buffer. Pass 1 writes it for every
+  // such pair before pass 2 reads it; other pairs leave it stale (no_reaction after a rebuild).
+  static constexpr std::uint32_t no_reaction = 0xffffffffu;
+  std::vector<std::uint32_t> pair_reaction_slot;
   // For each particle, the pairs where it is the partner, in increasing pair order.
   std::vector<std::uint32_t> reverse_begin;
   std::vector<std::uint32_t> reverse_pair;
@@ -39,6 +40,10 @@ struct CellGrid {
   Vec3 origin;
   Vec3 cell_size;
   std::array<int, 3> cells{1, 1, 1};
+  // The axes in the order of rebuild's spatial sort key, slowest first (make_cell_grid).
+  std::array<int, 3> axes_slowest_first{0, 1, 2};
+  // Cell indices of x per axis, clamped to the grid.
+  std::array<int, 3> cell_coordinates(const Vec3& x) const;
   int cell_of(const Vec3& x) const;
   // Key of the cell of x in the order particles are kept in memory (see rebuild's spatial sort).
   std::int64_t memory_order(const Vec3& x) const;

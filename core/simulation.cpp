@@ -231,12 +231,14 @@ std::size_t bytes_of(const std::vector<T>& v) {
 std::size_t Simulation::memory_bytes() const {
   const Particles& P = particles_;
   const ContactLists& L = lists_;
+  std::size_t reaction_bytes = bytes_of(reactions_now_);
+  for (const RangeReactions& r : reactions_now_) reaction_bytes += bytes_of(r.items);
   return bytes_of(P.position) + bytes_of(P.velocity) + bytes_of(P.angular_velocity) +
          bytes_of(P.force) + bytes_of(P.torque) + bytes_of(P.radius) + bytes_of(P.mass) +
          bytes_of(P.inverse_mass) + bytes_of(P.inverse_inertia) + bytes_of(P.material) +
          bytes_of(P.id) + bytes_of(position_at_build_) + bytes_of(L.pair_begin) +
          bytes_of(L.pair_partner) + bytes_of(L.pair_spring) + bytes_of(L.pair_touching) +
-         bytes_of(L.pair_force) + bytes_of(L.pair_partner_torque) +
+         bytes_of(L.pair_reaction_slot) + reaction_bytes +
          bytes_of(L.reverse_begin) + bytes_of(L.reverse_pair) + bytes_of(L.wall_begin) +
          bytes_of(L.wall_id) + bytes_of(L.wall_spring) + bytes_of(L.wall_touching);
 }

@@ -21,6 +21,16 @@ namespace pb {
 
 struct ForceViews;  // contact_forces.cpp
 
+// The reaction of a pair on a partner in a higher thread range: pass 1 stores it, pass 2 adds it.
+struct PairReaction {
+  Vec3 force_on_i;
+  Vec3 torque_on_partner;
+};
+// One range's stored reactions, on a cache line of its own (ranges run on different threads).
+struct alignas(64) RangeReactions {
+  std::vector<PairReaction> items;
+};
+
 struct SimulationSettings {
   Domain domain;
   GravitySchedule gravity;
@@ -126,6 +136,7 @@ class Simulation {
   AdaptiveSplit pair_split_, gather_split_;  // threads' shares of the two force passes
   std::vector<std::size_t> pair_bounds_now_, gather_bounds_now_;
   std::vector<double> pair_busy_now_, gather_busy_now_, thread_max_disp2_;
+  std::vector<RangeReactions> reactions_now_;  // per pass-1 range; capacity kept across steps
   double time_ = 0.0;
   std::int64_t step_ = 0;
   bool needs_rebuild_ = true;

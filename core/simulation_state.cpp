@@ -102,9 +102,8 @@ void Simulation::restore_state(const SimulationState& s) {
   L.pair_touching = s.pair_touching;
   L.wall_touching = s.wall_touching;
   L.wall_id = s.wall_id;
-  // Scratch of the force pass: written for every touching pair before it is read, zero for the rest.
-  L.pair_force.assign(L.pair_partner.size(), Vec3::Zero());
-  L.pair_partner_torque.assign(L.pair_partner.size(), Vec3::Zero());
+  // Scratch of the force pass: written before it is read.
+  L.pair_reaction_slot.assign(L.pair_partner.size(), ContactLists::no_reaction);
   lists_ = std::move(L);
   position_at_build_ = s.position_at_build;
   wall_offset_at_build_ = s.wall_offset_at_build;

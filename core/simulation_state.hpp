@@ -23,7 +23,7 @@ namespace pb {
 struct SimulationState {
   // Particles: every array of Particles, in slot order.
   Particles particles;
-  // Contact lists (pair_force / pair_partner_torque are scratch of the force pass: not stored).
+  // Contact lists (pair_reaction_slot is scratch of the force pass: not stored).
   std::vector<std::uint32_t> pair_begin, pair_partner, reverse_begin, reverse_pair, wall_begin;
   std::vector<Vec3> pair_spring, wall_spring;
   std::vector<std::uint8_t> pair_touching, wall_touching;
