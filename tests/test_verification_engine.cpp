@@ -39,19 +39,24 @@ std::multiset<IdPair> engine_touching(const pb::Simulation& sim) {
   return out;
 }
 
-// Brute force O(N^2) with an independent minimum image (nearest integer multiple of L).
+// The minimum image written independently of the engine's: the nearest integer multiple of L.
+Vec3 independent_minimum_image(Vec3 d, const pb::Domain& D) {
+  for (int a = 0; a < 3; ++a)
+    if (D.periodic[a]) {
+      const double L = D.max[a] - D.min[a];
+      d[a] -= L * std::round(d[a] / L);
+    }
+  return d;
+}
+
+// Brute force O(N^2) with the independent minimum image.
 std::multiset<IdPair> brute_force_touching(const pb::Simulation& sim) {
   const auto& P = sim.particles();
   const pb::Domain& D = sim.settings().domain;
   std::multiset<IdPair> out;
   for (std::size_t i = 0; i < P.size(); ++i)
     for (std::size_t j = i + 1; j < P.size(); ++j) {
-      Vec3 d = P.position[i] - P.position[j];
-      for (int a = 0; a < 3; ++a)
-        if (D.periodic[a]) {
-          const double L = D.max[a] - D.min[a];
-          d[a] -= L * std::round(d[a] / L);
-        }
+      const Vec3 d = independent_minimum_image(P.position[i] - P.position[j], D);
       const double s = P.radius[i] + P.radius[j];
       if (d.squaredNorm() < s * s)
         out.insert({std::min(P.id[i], P.id[j]), std::max(P.id[i], P.id[j])});
@@ -460,8 +465,7 @@ ForceCheck brute_force_check(int threads) {
   double largest_force = 0.0, largest_torque = 0.0;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j) {
-      Vec3 d = P.position[i] - P.position[j];
-      for (int a = 0; a < 3; ++a) d[a] -= L * std::round(d[a] / L);
+      const Vec3 d = independent_minimum_image(P.position[i] - P.position[j], s.domain);
       const double r = d.norm(), ri = P.radius[i], rj = P.radius[j];
       if (!(r < ri + rj)) continue;
       const pb::ContactKinematics kin = pb::pair_kinematics(
