@@ -92,6 +92,7 @@ struct ForceViews {
   const std::uint32_t* __restrict partner;
   Vec3* __restrict spring;
   std::uint8_t* __restrict touching;
+  const std::uint8_t* __restrict image;  // the partner's periodic image (Domain::image_code)
   std::uint32_t* __restrict reaction_slot;
   const std::uint32_t* __restrict reverse_begin;
   const std::uint32_t* __restrict reverse_pair;
@@ -136,6 +137,7 @@ ForceViews make_views(Particles& P, ContactLists& L) {
   f.partner = L.pair_partner.data();
   f.spring = L.pair_spring.data();
   f.touching = L.pair_touching.data();
+  f.image = L.pair_image.data();
   f.reaction_slot = L.pair_reaction_slot.data();
   f.reverse_begin = L.reverse_begin.data();
   f.reverse_pair = L.reverse_pair.data();
@@ -175,7 +177,8 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
   std::uint32_t* __restrict reaction_slot = f.reaction_slot;
   Vec3* __restrict force = f.force;
   Vec3* __restrict torque = f.torque;
-  const Domain domain = f.domain;
+  const std::uint8_t* __restrict image = f.image;
+  const auto image_shift = f.domain.image_shifts();
   PairBatch batch;
   auto flush = [&] {
     evaluate_pair_batch(batch, f.dt);
@@ -214,8 +217,7 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
       int m = batch.size;
       for (std::uint32_t p = start; p < stop; ++p) {
         const std::uint32_t j = partner[p];
-        Vec3 d = x_i - x[j];
-        domain.minimum_image(d);
+        const Vec3 d = (x_i - x[j]) + image_shift[image[p]];  // the minimum image
         const double sum = r_i + radius[j];
         const bool touches = d.squaredNorm() < sum * sum;
         batch.dx[m] = d.x();

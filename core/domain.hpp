@@ -2,6 +2,7 @@
 // The simulation box: bounds and periodicity per axis.
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 #include "types.hpp"
 
@@ -25,6 +26,34 @@ struct Domain {
       else if (d[a] < -0.5 * L)
         d[a] += L;
     }
+  }
+
+  // The image minimum_image picks for d, as a code: per axis 0 (none), 1 (d - L) or 2 (d + L),
+  // axis a weighted 3^a. Positions are wrapped only when the lists are rebuilt, so a list
+  // candidate keeps its image until then and the force pass adds image_shifts()[code] to
+  // x_i - x_j instead of testing each axis (the same IEEE result: d - L == d + (-L)).
+  std::uint8_t image_code(const Vec3& d) const {
+    int code = 0;
+    for (int a = 0, weight = 1; a < 3; ++a, weight *= 3) {
+      if (!periodic[a]) continue;
+      const double L = max[a] - min[a];
+      if (d[a] > 0.5 * L)
+        code += weight;
+      else if (d[a] < -0.5 * L)
+        code += 2 * weight;
+    }
+    return static_cast<std::uint8_t>(code);
+  }
+
+  static constexpr int image_codes = 27;
+  std::array<Vec3, image_codes> image_shifts() const {
+    std::array<Vec3, image_codes> shifts;
+    for (int code = 0; code < image_codes; ++code)
+      for (int a = 0, rest = code; a < 3; ++a, rest /= 3) {
+        const double L = max[a] - min[a];
+        shifts[code][a] = rest % 3 == 1 ? -L : rest % 3 == 2 ? L : 0.0;
+      }
+    return shifts;
   }
 
   // Maps a position back into the box along periodic axes.

@@ -28,6 +28,16 @@ std::int64_t CellGrid::memory_order(const Vec3& x) const {
   return key;
 }
 
+std::vector<std::uint8_t> pair_images(const std::vector<Vec3>& position, const Domain& domain,
+                                      const std::vector<std::uint32_t>& pair_begin,
+                                      const std::vector<std::uint32_t>& pair_partner) {
+  std::vector<std::uint8_t> images(pair_partner.size());
+  for (std::size_t i = 0; i + 1 < pair_begin.size(); ++i)
+    for (std::uint32_t p = pair_begin[i]; p < pair_begin[i + 1]; ++p)
+      images[p] = domain.image_code(position[i] - position[pair_partner[p]]);
+  return images;
+}
+
 int short_periodic_axis(const Domain& domain, double largest_radius, double skin) {
   const double cell = neighbour_cell_size(largest_radius, skin);
   const Vec3 L = domain.length();
@@ -161,7 +171,8 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
   // is independent of the thread count.
   std::vector<std::vector<std::uint32_t>> partners(threads);
   std::vector<std::vector<Vec3>> springs(threads);
-  std::vector<std::vector<std::uint8_t>> touching(threads);
+  std::vector<std::vector<std::uint8_t>> touching(threads), images(threads);
+  const auto image_shift = domain.image_shifts();
   out.pair_begin.assign(n + 1, 0);
 #pragma omp parallel num_threads(threads)
   {
@@ -169,7 +180,7 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
     const int t = omp_get_thread_num(), team = omp_get_num_threads();
     const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
     std::vector<int> neighbour_cells;
-    std::vector<std::uint32_t> found;
+    std::vector<std::pair<std::uint32_t, std::uint8_t>> found;  // partner, image
     auto& my_partners = partners[t];
     auto& my_springs = springs[t];
     auto& my_touching = touching[t];
@@ -184,14 +195,15 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
         for (std::uint32_t k = cell_begin[c]; k < cell_begin[c + 1]; ++k) {
           const std::uint32_t j = cell_items[k];
           if (j <= i) continue;
-          Vec3 d = P.position[i] - P.position[j];
-          domain.minimum_image(d);
+          const Vec3 d_raw = P.position[i] - P.position[j];
+          const std::uint8_t image = domain.image_code(d_raw);
+          const Vec3 d = d_raw + image_shift[image];  // the minimum image
           const double cut = P.radius[i] + P.radius[j] + skin;
-          if (d.squaredNorm() < cut * cut) found.push_back(j);
+          if (d.squaredNorm() < cut * cut) found.push_back({j, image});
         }
       std::sort(found.begin(), found.end());
       out.pair_begin[i + 1] = static_cast<std::uint32_t>(found.size());
-      for (std::uint32_t j : found) {
+      for (const auto& [j, image] : found) {
         Vec3 spring = Vec3::Zero();
         std::uint8_t was_touching = 0;
         for (std::uint32_t e = old_begin[i]; e < old_begin[i + 1]; ++e)
@@ -203,6 +215,7 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
         my_partners.push_back(j);
         my_springs.push_back(spring);
         my_touching.push_back(was_touching);
+        images[t].push_back(image);
       }
     }
   }
@@ -211,6 +224,7 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
   concatenate(partners, out.pair_partner);
   concatenate(springs, out.pair_spring);
   concatenate(touching, out.pair_touching);
+  concatenate(images, out.pair_image);
   out.pair_reaction_slot.assign(n_pairs, ContactLists::no_reaction);
 
   // Reverse incidence: pairs where each particle is the partner, in increasing pair index.

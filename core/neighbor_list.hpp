@@ -19,6 +19,7 @@ struct ContactLists {
   std::vector<std::uint32_t> pair_partner;
   std::vector<Vec3> pair_spring;            // tangential history xi of i relative to partner
   std::vector<std::uint8_t> pair_touching;  // in contact at the last force evaluation
+  std::vector<std::uint8_t> pair_image;     // Domain::image_code of x_i - x_partner at the build
   // For a touching pair whose partner lies in a higher thread range of pass 1 (contact_forces.cpp):
   // where pass 1 stored its reaction this step in its range's buffer. Pass 1 writes it for every
   // such pair before pass 2 reads it; other pairs leave it stale (no_reaction after a rebuild).
@@ -62,6 +63,11 @@ int short_periodic_axis(const Domain& domain, double largest_radius, double skin
 
 // Grid covering the domain with cells no smaller than min_cell_size.
 CellGrid make_cell_grid(const Domain& domain, double min_cell_size);
+
+// The pair images of lists built on `position` (the positions at the build).
+std::vector<std::uint8_t> pair_images(const std::vector<Vec3>& position, const Domain& domain,
+                                      const std::vector<std::uint32_t>& pair_begin,
+                                      const std::vector<std::uint32_t>& pair_partner);
 
 // Builds new lists for `particles` (already wrapped, filtered and ordered). `old_to_new` maps each
 // old particle slot to its new slot or -1 if removed; history of touching contacts in `old` moves

@@ -237,7 +237,7 @@ std::size_t Simulation::memory_bytes() const {
          bytes_of(P.force) + bytes_of(P.torque) + bytes_of(P.radius) + bytes_of(P.mass) +
          bytes_of(P.inverse_mass) + bytes_of(P.inverse_inertia) + bytes_of(P.material) +
          bytes_of(P.id) + bytes_of(position_at_build_) + bytes_of(L.pair_begin) +
-         bytes_of(L.pair_partner) + bytes_of(L.pair_spring) + bytes_of(L.pair_touching) +
+         bytes_of(L.pair_partner) + bytes_of(L.pair_spring) + bytes_of(L.pair_touching) + bytes_of(L.pair_image) +
          bytes_of(L.pair_reaction_slot) + reaction_bytes +
          bytes_of(L.reverse_begin) + bytes_of(L.reverse_pair) + bytes_of(L.wall_begin) +
          bytes_of(L.wall_id) + bytes_of(L.wall_spring) + bytes_of(L.wall_touching);

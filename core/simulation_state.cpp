@@ -102,6 +102,7 @@ void Simulation::restore_state(const SimulationState& s) {
   L.pair_touching = s.pair_touching;
   L.wall_touching = s.wall_touching;
   L.wall_id = s.wall_id;
+  L.pair_image = pair_images(s.position_at_build, settings_.domain, L.pair_begin, L.pair_partner);
   // Scratch of the force pass: written before it is read.
   L.pair_reaction_slot.assign(L.pair_partner.size(), ContactLists::no_reaction);
   lists_ = std::move(L);

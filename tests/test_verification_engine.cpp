@@ -182,6 +182,39 @@ pb::SimulationSettings periodic_box(double L, double dt) {
   return s;
 }
 
+// The force pass adds the image shift stored with each list pair instead of calling
+// minimum_image: for any separation the two must agree bit for bit, on every mix of periodic axes
+// (including none) and for separations near +-L/2 and +-L, where the image flips.
+TEST(PeriodicImages, StoredImageShiftEqualsTheMinimumImage) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int mask = 0; mask < 8; ++mask) {
+    pb::Domain domain;
+    domain.min = Vec3(-1.5e-4, 2e-5, 0.0);
+    domain.max = Vec3(1.75e-4, 1.95e-4, 3e-4);
+    for (int a = 0; a < 3; ++a) domain.periodic[a] = (mask >> a) & 1;
+    const auto shifts = domain.image_shifts();
+    const Vec3 L = domain.length();
+    for (int k = 0; k < 20000; ++k) {
+      Vec3 d(unit(rng), unit(rng), unit(rng));
+      d = d.cwiseProduct(L);  // within (-L, L) per axis: every image case
+      if (k % 4 == 0) d.x() = std::nextafter(0.5 * L.x(), k % 8 ? 1.0 : -1.0);  // at the flip
+      Vec3 expected = d;
+      domain.minimum_image(expected);
+      const std::uint8_t code = domain.image_code(d);
+      ASSERT_LT(code, pb::Domain::image_codes);
+      const Vec3 got = d + shifts[code];
+      for (int a = 0; a < 3; ++a) {
+        ASSERT_EQ(std::memcmp(&got[a], &expected[a], sizeof(double)), 0)
+            << "mask " << mask << " axis " << a << " d " << d.transpose();
+        if (!domain.periodic[a]) {
+          ASSERT_EQ(shifts[code][a], 0.0);
+        }
+      }
+    }
+  }
+}
+
 // Dyadic coordinates: every coordinate and the separation a + b have few significant bits, so
 // (c + a) - (c - b) and a - (L - b) + L are exact; the two pairs then see bit-identical
 // separations and velocities, and every force and torque component must be identical.
