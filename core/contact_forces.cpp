@@ -258,6 +258,24 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
   flush();
 }
 
+// The reactions pass 1 stored for particle i from pairs whose lower particle lies in a range
+// below i's own pass-1 range `range`, added with that particle falling.
+inline void add_reactions_from_lower_ranges(const ForceViews& f, std::size_t i, int range,
+                                            Vec3& force, Vec3& torque) {
+  const std::uint32_t first_in_range = f.pair_begin[f.pair_bounds[range]];
+  std::uint32_t k = f.reverse_begin[i];  // reverse pairs rise with p, so with their lower index
+  while (k < f.reverse_begin[i + 1] && f.reverse_pair[k] < first_in_range) ++k;
+  int source = range;  // the pass-1 range of the pair's lower particle, falling with p
+  while (k-- > f.reverse_begin[i]) {
+    const std::uint32_t p = f.reverse_pair[k];
+    if (!f.touching[p]) continue;  // pass 1 stored a reaction for every touching one
+    while (p < f.pair_begin[f.pair_bounds[source]]) --source;
+    const PairReaction& reaction = f.reactions[source].items[f.reaction_slot[p]];
+    force -= reaction.force_on_i;
+    torque += reaction.torque_on_partner;
+  }
+}
+
 // Pass 2 over particles [begin, end): the reactions pass 1 stored for partners in a higher range
 // (pairs with i below the first particle of the partner's pass-1 range, added with i falling, each
 // read from the buffer of the range that holds i), walls, gravity, and the final kick.
@@ -266,19 +284,8 @@ void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstO
   int range = 0;  // pass-1 range of particle i
   for (std::size_t i = begin; i < end; ++i) {
     while (i >= f.pair_bounds[range + 1]) ++range;
-    const std::uint32_t first_in_range = f.pair_begin[f.pair_bounds[range]];
     Vec3 force = f.force[i], torque = f.torque[i];
-    std::uint32_t k = f.reverse_begin[i];  // reverse pairs rise with p, so with their lower index
-    while (k < f.reverse_begin[i + 1] && f.reverse_pair[k] < first_in_range) ++k;
-    int source = range;  // the pass-1 range of the pair's lower particle, falling with p
-    while (k-- > f.reverse_begin[i]) {
-      const std::uint32_t p = f.reverse_pair[k];
-      if (!f.touching[p]) continue;  // pass 1 stored a reaction for every touching one
-      while (p < f.pair_begin[f.pair_bounds[source]]) --source;
-      const PairReaction& reaction = f.reactions[source].items[f.reaction_slot[p]];
-      force -= reaction.force_on_i;
-      torque += reaction.torque_on_partner;
-    }
+    if (range > 0) add_reactions_from_lower_ranges(f, i, range, force, torque);
     for (std::uint32_t e = f.wall_begin[i]; e < f.wall_begin[i + 1]; ++e) {
       const std::uint16_t k = f.wall_id[e];
       const WallProximity prox = wall_proximity(walls[k], f.wall_offsets[k], f.x[i]);
