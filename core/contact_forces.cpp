@@ -9,7 +9,7 @@
 #include <limits>
 #include <ranges>
 
-#include "contact_batch.hpp"
+#include "candidate_scan.hpp"
 #include "simulation.hpp"
 
 namespace pb {
@@ -167,17 +167,12 @@ ForceViews make_views(Particles& P, ContactLists& L) {
 // depend on where the ranges are cut, so the trajectory is the same for any thread count.
 void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
                std::vector<PairReaction>& stored, WorstOverlap& worst) {
-  const Vec3* __restrict x = f.x;
-  const Vec3* v = f.velocity;
-  const Vec3* w = f.spin;
-  const double* __restrict radius = f.radius;
   const std::uint32_t* __restrict partner = f.partner;
   Vec3* __restrict spring = f.spring;
   std::uint8_t* __restrict touching = f.touching;
   std::uint32_t* __restrict reaction_slot = f.reaction_slot;
   Vec3* __restrict force = f.force;
   Vec3* __restrict torque = f.torque;
-  const std::uint8_t* __restrict image = f.image;
   const auto image_shift = f.domain.image_shifts();
   PairBatch batch;
   auto flush = [&] {
@@ -201,58 +196,16 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
     batch.size = 0;
   };
   stored.clear();  // keeps its capacity: no allocation once the buffer has grown
-  constexpr std::uint32_t chunk = 32;  // candidates scanned at once; fits the batch after a flush
-  static_assert(chunk <= PairBatch::capacity);
+  const CandidateInputs in{f.x, f.velocity, f.spin, f.radius, f.mass, f.material, partner, f.image,
+                           image_shift.data(), spring, touching, f.table};
   for (std::size_t i = end; i-- > begin;) {
     // Nothing has reached i yet: its partners as lower index come later in this loop.
     force[i].setZero();
     torque[i].setZero();
-    const Vec3 x_i = x[i];
-    const double r_i = radius[i];
-    for (std::uint32_t start = f.pair_begin[i]; start < f.pair_begin[i + 1]; start += chunk) {
-      const std::uint32_t stop = std::min(f.pair_begin[i + 1], start + chunk);
+    for (std::uint32_t start = f.pair_begin[i]; start < f.pair_begin[i + 1]; start += scan_chunk) {
+      const std::uint32_t stop = std::min(f.pair_begin[i + 1], start + scan_chunk);
       if (batch.size + static_cast<int>(stop - start) > PairBatch::capacity) flush();
-      // The candidates that touch are appended without a branch per candidate: whether one
-      // touches is close to a coin toss, and a branch on it would often be mispredicted.
-      int m = batch.size;
-      for (std::uint32_t p = start; p < stop; ++p) {
-        const std::uint32_t j = partner[p];
-        const Vec3 d = (x_i - x[j]) + image_shift[image[p]];  // the minimum image
-        const double sum = r_i + radius[j];
-        const bool touches = d.squaredNorm() < sum * sum;
-        batch.dx[m] = d.x();
-        batch.dy[m] = d.y();
-        batch.dz[m] = d.z();
-        batch.pair[m] = p;
-        m += touches;
-        if (!touches & (touching[p] != 0)) {  // the contact opened: drop its history (rare)
-          touching[p] = 0;
-          spring[p].setZero();
-        }
-      }
-      for (int c = batch.size; c < m; ++c) {
-        const std::uint32_t p = batch.pair[c], j = partner[p];
-        const Vec3 dv = v[i] - v[j];
-        batch.particle[c] = static_cast<std::uint32_t>(i);
-        batch.params[c] = &f.table->pair(f.material[i], f.material[j]);
-        batch.radius_i[c] = r_i;
-        batch.radius_j[c] = radius[j];
-        batch.mass_i[c] = f.mass[i];
-        batch.mass_j[c] = f.mass[j];
-        batch.vx[c] = dv.x();
-        batch.vy[c] = dv.y();
-        batch.vz[c] = dv.z();
-        batch.wix[c] = w[i].x();
-        batch.wiy[c] = w[i].y();
-        batch.wiz[c] = w[i].z();
-        batch.wjx[c] = w[j].x();
-        batch.wjy[c] = w[j].y();
-        batch.wjz[c] = w[j].z();
-        batch.sx[c] = spring[p].x();
-        batch.sy[c] = spring[p].y();
-        batch.sz[c] = spring[p].z();
-      }
-      batch.size = m;
+      scan_candidates(in, static_cast<std::uint32_t>(i), start, stop, batch);
     }
   }
   flush();
