@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <ranges>
@@ -101,6 +102,7 @@ struct ForceViews {
   Vec3* __restrict wall_spring;
   std::uint8_t* __restrict wall_touching;
   Domain domain;
+  std::array<Vec3, Domain::image_codes> image_shift;  // domain.image_shifts(), once per step
   const ContactTable* table;
   const std::vector<Wall>* walls;
   const Vec3* wall_offsets;
@@ -173,7 +175,6 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
   std::uint32_t* __restrict reaction_slot = f.reaction_slot;
   Vec3* __restrict force = f.force;
   Vec3* __restrict torque = f.torque;
-  const auto image_shift = f.domain.image_shifts();
   PairBatch batch;
   auto flush = [&] {
     evaluate_pair_batch(batch, f.dt);
@@ -197,7 +198,7 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
   };
   stored.clear();  // keeps its capacity: no allocation once the buffer has grown
   const CandidateInputs in{f.x, f.velocity, f.spin, f.radius, f.mass, f.material, partner, f.image,
-                           image_shift.data(), spring, touching, f.table};
+                           f.image_shift.data(), spring, touching, f.table};
   for (std::size_t i = end; i-- > begin;) {
     // Nothing has reached i yet: its partners as lower index come later in this loop.
     force[i].setZero();
@@ -316,6 +317,7 @@ ForceViews Simulation::plan_forces(bool update_history, double final_kick, int t
   }
   ForceViews f = make_views(particles_, lists_);
   f.domain = settings_.domain;
+  f.image_shift = f.domain.image_shifts();
   f.table = &table_;
   f.walls = &walls_;
   f.wall_offsets = wall_offsets_now_.data();
