@@ -305,6 +305,27 @@ double kick_and_drift(Particles& P, const Vec3* position_at_build, std::size_t b
   return finite ? max_disp2 : std::numeric_limits<double>::quiet_NaN();
 }
 
+// What a step does after kick and drift, decided from every thread's largest squared displacement
+// since the last build (NaN: a position or spin is not finite). A list is valid while no two
+// particles can have closed the skin: 2 max|dx| <= skin, and max|dx| + wall travel <= skin.
+struct StepDecision {
+  bool finite = true;
+  bool rebuild = false;
+};
+
+StepDecision decide_step(const double* max_disp2_by_thread, int threads, double skin,
+                         double wall_displacement, bool rebuild_requested) {
+  StepDecision d;
+  double max_disp2 = 0.0;
+  for (int t = 0; t < threads; ++t) {
+    if (std::isnan(max_disp2_by_thread[t])) d.finite = false;
+    else max_disp2 = std::max(max_disp2, max_disp2_by_thread[t]);
+  }
+  const double max_disp = std::sqrt(max_disp2);
+  d.rebuild = rebuild_requested || 2.0 * max_disp > skin || max_disp + wall_displacement > skin;
+  return d;
+}
+
 }  // namespace
 
 ForceViews Simulation::plan_forces(bool update_history, double final_kick, int team) {
@@ -386,7 +407,7 @@ bool Simulation::integrate_and_compute_forces(double wall_displacement) {
   WorstOverlap worst;
   const double start = omp_get_wtime();
   double forces_start = start;
-  bool finite = true, rebuild = needs_rebuild_;
+  bool finite = true, rebuild = false;
 #pragma omp parallel num_threads(team)
   {
     const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
@@ -394,19 +415,17 @@ bool Simulation::integrate_and_compute_forces(double wall_displacement) {
         kick_and_drift(particles_, position_at_build_.data(), n * thread / threads,
                        n * (thread + 1) / threads, dt);
 #pragma omp barrier
-#pragma omp single
-    {
-      double max_disp2 = 0.0;
-      for (int t = 0; t < threads; ++t) {
-        if (std::isnan(thread_max_disp2_[t])) finite = false;
-        else max_disp2 = std::max(max_disp2, thread_max_disp2_[t]);
-      }
-      const double max_disp = std::sqrt(max_disp2);
-      rebuild = rebuild || 2.0 * max_disp > skin || max_disp + wall_displacement > skin;
+    // Every thread reads all threads' displacements and comes to the same decision, so no thread
+    // waits at a second barrier for one thread to decide.
+    const StepDecision decision = decide_step(thread_max_disp2_.data(), threads, skin,
+                                              wall_displacement, needs_rebuild_);
+    if (thread == 0) {
+      finite = decision.finite;
+      rebuild = decision.rebuild;
       forces_start = omp_get_wtime();
-    }  // implicit barrier: every thread sees the decision
+    }
     WorstOverlap mine;
-    if (finite && !rebuild) force_passes(f, thread, threads, mine);
+    if (decision.finite && !decision.rebuild) force_passes(f, thread, threads, mine);
 #pragma omp critical
     worst.merge(mine);
   }
