@@ -25,7 +25,8 @@ struct FillRecord {
   bool settled = false;
 };
 
-// `key` identifies the case and its config (case_key(...).dump()).
+// `key` identifies the fill and its config (fill_key(...).dump()): the cases that differ only in
+// blade speed have the same fill.
 void write_fill_checkpoint(const std::string& path, const Simulation& sim, const std::string& key,
                            const FillRecord& record, const io::SnapshotRecorder& snaps);
 // Restores the filled bed into `sim` (built like the case's) and `snaps`; false, touching nothing,

@@ -279,6 +279,22 @@ FillRecord fill_stage(Simulation& sim, const SpreadConfig& cfg, const SpreadingL
   return r;
 }
 
+// Copies a case's fill checkpoint to the shared fill folder: to a temporary name of this case,
+// then renamed, so a reader never sees half a file and two cases publishing at once do not mix.
+// Sharing only saves time, so a failure is logged and the case goes on.
+void publish_shared_fill(const std::string& checkpoint, const std::string& shared, const SpreadCase& c,
+                         const CaseRunOptions& o) {
+  const std::string temporary = shared + "." + c.name + ".tmp";
+  std::error_code error;
+  fs::create_directories(fs::path(shared).parent_path(), error);
+  if (!error) fs::copy_file(checkpoint, temporary, fs::copy_options::overwrite_existing, error);
+  if (!error) fs::rename(temporary, shared, error);
+  if (error) {
+    fs::remove(temporary, error);
+    log_line(o, format("%s: warning: could not share the filled bed as %s", c.name.c_str(), shared.c_str()));
+  }
+}
+
 json sample_json(const PowderSample& s) {
   return {{"particles", s.particles}, {"mass_kg", s.mass}, {"mean_diameter_m", s.mean_diameter}};
 }
@@ -292,6 +308,18 @@ json case_key(const SpreadConfig& config, const SpreadCase& c) {
           {"blade_speed_m_s", c.blade_speed},
           {"layer_gap_m", c.layer_gap},
           {"seed", c.seed}};
+}
+
+json fill_key(const SpreadConfig& config, const SpreadCase& c) {
+  return {{"config", config.case_yaml}, {"layer_gap_m", c.layer_gap}, {"seed", c.seed}};
+}
+
+std::string shared_fill_path(const std::string& fill_dir, const SpreadConfig& config, const SpreadCase& c) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a: the same name on every machine
+  for (const unsigned char ch : fill_key(config, c).dump()) h = (h ^ ch) * 1099511628211ull;
+  const std::string name = format("gap%.4gum-seed%llu-%016llx.h5", c.layer_gap * 1e6,
+                                  static_cast<unsigned long long>(c.seed), static_cast<unsigned long long>(h));
+  return (fs::path(fill_dir) / name).string();
 }
 
 std::string case_directory(const std::string& out_dir, const SpreadCase& c) {
@@ -338,16 +366,24 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
   const char* stage = "fill";
 
   auto body = [&]() -> json {
-    // ---- fill, or the filled bed of an earlier, interrupted run of this case
+    // ---- fill, or the filled bed of an earlier, interrupted run of this case, or the one a case
+    //      at another blade speed left in the shared fill folder
     const std::string checkpoint = (fs::path(case_dir) / "checkpoint.h5").string();
-    const std::string key = case_key(cfg, c).dump();
+    const std::string key = fill_key(cfg, c).dump();
+    const std::string shared = o.fill_dir.empty() ? std::string() : shared_fill_path(o.fill_dir, cfg, c);
     FillRecord filled_record;
+    json fill_reused_from = nullptr;
     if (read_fill_checkpoint(checkpoint, key, sim, filled_record, snaps)) {
       log_line(o, format("%s: resuming from the filled bed in %s", c.name.c_str(), checkpoint.c_str()));
+      fill_reused_from = checkpoint;
+    } else if (!shared.empty() && read_fill_checkpoint(shared, key, sim, filled_record, snaps)) {
+      log_line(o, format("%s: starting from the shared filled bed %s", c.name.c_str(), shared.c_str()));
+      fill_reused_from = shared;
     } else {
       filled_record = fill_stage(sim, cfg, layout, c, o, snaps, blade_front());
       fs::create_directories(case_dir);
       write_fill_checkpoint(checkpoint, sim, key, filled_record, snaps);
+      if (!shared.empty()) publish_shared_fill(checkpoint, shared, c, o);
     }
     const std::size_t inserted = filled_record.inserted, spill = filled_record.spill;
     const double spill_mass = filled_record.spill_mass;
@@ -487,8 +523,9 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       series["fit_points_z_m"].push_back(h.point_z);
     }
     const double analysis_wall = seconds_since(analysis_start);
-    const double total_particle_steps =
-        fill_stats.particle_steps + spread_stats.particle_steps + relax_stats.particle_steps;
+    // The steps this run made, over its wall time: a reused fill ran elsewhere.
+    const double total_particle_steps = (fill_reused_from.is_null() ? fill_stats.particle_steps : 0.0) +
+                                        spread_stats.particle_steps + relax_stats.particle_steps;
 
     json result;
     result["case"] = c.name;
@@ -576,6 +613,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
                       {"sample_distance_m", cfg.analysis.heap_sample_distance},
                       {"window_m", cfg.analysis.heap_window},
                       {"min_displacement_m", cfg.analysis.heap_min_displacement}};
+    result["fill_reused_from"] = fill_reused_from;
     result["state_file"] = "result.h5";
     result["snapshots"] = snaps.snapshots().size();
 

@@ -26,10 +26,18 @@ struct CaseRunOptions {
   double progress_interval_s = 10.0;  // wall seconds between progress lines on stderr
   std::string log_prefix;             // put before every line (e.g. the MPI rank)
   bool keep_checkpoint = false;       // keep CASE/checkpoint.h5 (the filled bed) after the case
+  // Where filled beds are shared between cases that differ only in blade speed (the fill does not
+  // depend on it: the blade is parked until the spread). Empty: every case fills its own bed.
+  std::string fill_dir;
 };
 
 // What a case's result depends on: the config without the sweep, and (speed, gap, seed).
 nlohmann::json case_key(const SpreadConfig& config, const SpreadCase& c);
+// What a case's fill depends on: the config without the sweep, the layer gap and the seed.
+nlohmann::json fill_key(const SpreadConfig& config, const SpreadCase& c);
+// FILL_DIR/gap<gap>-seed<seed>-<hash of fill_key>.h5: the filled bed shared by the cases with
+// this fill key, a checkpoint like CASE/checkpoint.h5 (studies/spread_checkpoint.hpp).
+std::string shared_fill_path(const std::string& fill_dir, const SpreadConfig& config, const SpreadCase& c);
 // DIR/cases/<name>
 std::string case_directory(const std::string& out_dir, const SpreadCase& c);
 // True when case_dir holds result.json and result.h5 of this case made with this config.
@@ -39,7 +47,10 @@ bool case_finished(const SpreadConfig& config, const SpreadCase& c, const std::s
 // Runs one case and writes case_dir/result.h5 (the final state, /snapshots/NNNNNN at the set
 // cadence) and then case_dir/result.json; returns the JSON. Throws BlowUpError on a blow-up.
 // After the fill it writes case_dir/checkpoint.h5 and resumes from it when started again
-// (studies/spread_checkpoint.hpp); the file is removed once result.json is written.
+// (studies/spread_checkpoint.hpp); the file is removed once result.json is written. With
+// options.fill_dir set, a case whose filled bed is already there (made by a case at another
+// blade speed) starts from it, and a case that fills publishes its bed there; result.json's
+// fill_reused_from names the file a reused bed came from (null when the fill ran in the case).
 nlohmann::json run_spread_case(const SpreadConfig& config, const SpreadCase& c, const std::string& case_dir,
                                const CaseRunOptions& options = {});
 

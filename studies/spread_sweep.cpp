@@ -57,6 +57,7 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
   CaseRunOptions base;
   base.quiet = so.quiet;
   base.progress_interval_s = so.progress_interval_s;
+  base.fill_dir = (fs::path(so.out_dir) / "fills").string();  // one fill per (gap, seed)
   if (out.ranks > 1) base.log_prefix = "[rank " + std::to_string(out.rank) + "] ";
 
   const std::vector<SpreadCase> ordered = schedule_order(cfg);

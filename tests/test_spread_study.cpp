@@ -391,6 +391,68 @@ TEST(SpreadStudy, CaseResumesFromItsFilledBedBitIdentically) {
   fs::remove_all(dir);
 }
 
+// The fill does not depend on the blade speed (the blade is parked until the spread), so a sweep
+// fills each (gap, seed) once: the case that fills leaves its bed in DIR/fills, the case at the
+// other speed starts from it and gives, bit for bit, the result it gives after its own fill.
+TEST(SpreadStudy, CasesAtTwoBladeSpeedsShareOneFillBitIdentically) {
+  const fs::path dir = temp_dir("share");
+  const SpreadConfig c = parse(micro, {"sweep.blade_speeds_m_s=[1.0, 2.0]"});
+  ASSERT_EQ(c.cases().size(), 2u);
+  SweepOptions so;
+  so.out_dir = (dir / "sweep").string();
+  so.threads = 1;
+  so.jobs = 1;
+  so.quiet = true;
+  const SweepOutcome out = run_spread_sweep(c, so);
+  ASSERT_TRUE(out.failures.empty()) << out.failures.front();
+  ASSERT_EQ(out.ran, 2u);
+
+  std::vector<fs::path> fills;
+  for (const auto& e : fs::directory_iterator(fs::path(so.out_dir) / "fills")) fills.push_back(e.path());
+  ASSERT_EQ(fills.size(), 1u);  // one bed, no temporary left
+  const std::string shared = shared_fill_path((fs::path(so.out_dir) / "fills").string(), c, c.cases()[0]);
+  EXPECT_EQ(fills[0].string(), shared);
+  EXPECT_EQ(shared, shared_fill_path((fs::path(so.out_dir) / "fills").string(), c, c.cases()[1]));
+
+  std::vector<json> results;
+  for (const SpreadCase& k : c.cases())
+    results.push_back(pb::io::read_json_file((fs::path(case_directory(so.out_dir, k)) / "result.json").string()));
+  const int reused = results[0]["fill_reused_from"].is_null() ? 1 : 0;
+  ASSERT_TRUE(results[1 - reused]["fill_reused_from"].is_null());
+  ASSERT_EQ(results[reused]["fill_reused_from"], shared);
+  EXPECT_EQ(results[reused]["stages"]["fill"], results[1 - reused]["stages"]["fill"]);
+  EXPECT_NE(results[reused]["heap"]["series"], results[1 - reused]["heap"]["series"]);  // other speed
+
+  // The reusing case on its own, with its own fill.
+  const SpreadCase k = c.cases()[static_cast<std::size_t>(reused)];
+  CaseRunOptions o;
+  o.threads = 1;
+  o.quiet = true;
+  const json alone = run_spread_case(c, k, (dir / "alone").string(), o);
+  omp_set_num_threads(1);
+  EXPECT_TRUE(alone["fill_reused_from"].is_null());
+  EXPECT_EQ(alone["particles"], results[reused]["particles"]);
+  EXPECT_EQ(alone["bed"], results[reused]["bed"]);
+  EXPECT_EQ(alone["reservoir"], results[reused]["reservoir"]);
+  EXPECT_EQ(alone["heap"]["series"], results[reused]["heap"]["series"]);
+  const auto a = pb::io::read_particle_state((dir / "alone" / "result.h5").string());
+  const auto b = pb::io::read_particle_state((fs::path(case_directory(so.out_dir, k)) / "result.h5").string());
+  ASSERT_EQ(a.id, b.id);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a.position[i], b.position[i]) << i;
+    EXPECT_EQ(a.velocity[i], b.velocity[i]) << i;
+  }
+
+  // Another gap or seed is another fill.
+  SpreadCase other_gap = k, other_seed = k;
+  other_gap.layer_gap *= 1.5;
+  other_seed.seed += 1;
+  EXPECT_NE(fill_key(c, other_gap), fill_key(c, k));
+  EXPECT_NE(shared_fill_path("f", c, other_gap), shared_fill_path("f", c, k));
+  EXPECT_NE(shared_fill_path("f", c, other_seed), shared_fill_path("f", c, k));
+  fs::remove_all(dir);
+}
+
 int run(const std::string& command) {
   const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
