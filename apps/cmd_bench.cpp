@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.hpp"
+#include "core/fnv1a.hpp"
 #include "core/simulation.hpp"
 #include "io/version.hpp"
 #include "studies/bed_fill.hpp"
@@ -48,24 +49,18 @@ struct SavedState {
 
 // FNV-1a of the geometry's values and the powder's material: a settled bed cached for another
 // geometry (e.g. before a default dimension changed) must not be reused, it would overlap the walls.
-std::uint64_t bed_fingerprint(const studies::SpreadingGeometry& g, const Material& m) {
+std::string bed_fingerprint(const studies::SpreadingGeometry& g, const Material& m) {
   static_assert(sizeof(studies::SpreadingGeometry) % sizeof(double) == 0, "only doubles");
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](const void* data, std::size_t bytes) {
-    const auto* b = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
-  mix(&g, sizeof g);
+  Fnv1a h;
+  h.add(&g, sizeof g);
   for (double v : {m.density, m.youngs_modulus, m.poisson_ratio, m.restitution, m.sliding_friction,
                    m.rolling_friction, m.cohesion_energy_density})
-    mix(&v, sizeof v);
-  return h;
+    h.add(&v, sizeof v);
+  return h.hex();
 }
 
 std::string cache_file(const BenchOptions& o) {
-  char hash[32];
-  std::snprintf(hash, sizeof hash, "%016llx",
-                static_cast<unsigned long long>(bed_fingerprint(studies::SpreadingGeometry{}, studies::paper_powder())));
+  const std::string hash = bed_fingerprint(studies::SpreadingGeometry{}, studies::paper_powder());
   return o.cache_dir + "/settled-" + std::to_string(o.particles) + "-seed" + std::to_string(o.seed) +
          "-dt" + std::to_string(static_cast<long>(std::lround(o.timestep * 1e12))) + "ps-" + hash + ".bin";
 }
@@ -163,20 +158,14 @@ nlohmann::json profile_json(const StepProfile& p) {
 
 // FNV-1a over the bits of every particle's id, position, velocity and spin.
 std::string state_fingerprint(const Particles& p) {
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](const void* data, std::size_t bytes) {
-    const auto* b = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
+  Fnv1a h;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    mix(&p.id[i], sizeof p.id[i]);
-    mix(p.position[i].data(), sizeof(Vec3));
-    mix(p.velocity[i].data(), sizeof(Vec3));
-    mix(p.angular_velocity[i].data(), sizeof(Vec3));
+    h.add(&p.id[i], sizeof p.id[i]);
+    h.add(p.position[i].data(), sizeof(Vec3));
+    h.add(p.velocity[i].data(), sizeof(Vec3));
+    h.add(p.angular_velocity[i].data(), sizeof(Vec3));
   }
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return hex;
+  return h.hex();
 }
 
 Timing time_case(const BenchOptions& o, const studies::SpreadingLayout& layout, const SavedState& s,

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "core/fnv1a.hpp"
+
 namespace fs = std::filesystem;
 
 namespace pb::calibration {
@@ -32,11 +34,6 @@ std::string canonical(const MapReader& m, const std::string& key) {
 
 int nlopt_algorithm_from_string_checked(const std::string& name) {
   return static_cast<int>(nlopt_algorithm_from_string(name.c_str()));
-}
-
-std::uint64_t fnv1a(const std::string& text, std::uint64_t h = 1469598103934665603ull) {
-  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  return h;
 }
 
 std::string experiment_path(const MapReader& m, const std::string& base_file) {
@@ -164,12 +161,10 @@ CalibrateConfig parse_calibrate_config(const io::YamlDocument& doc) {
     }
   }
   read_search(root, s);
-  std::uint64_t h = fnv1a(c.repose.resolved_yaml);
-  h = fnv1a(c.slip.resolved_yaml, h);
-  for (const auto& f : s.fixed) h = fnv1a(f.name + "=" + io::format_number(f.value), h);
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  s.experiment_hash = buf;
+  Fnv1a h;
+  h.add(c.repose.resolved_yaml).add(c.slip.resolved_yaml);
+  for (const auto& f : s.fixed) h.add(f.name + "=" + io::format_number(f.value));
+  s.experiment_hash = h.hex();
   return c;
 }
 

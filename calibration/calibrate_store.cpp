@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "calibration/search.hpp"
+#include "core/fnv1a.hpp"
 #include "io/json_writer.hpp"
 
 namespace fs = std::filesystem;
@@ -29,10 +30,9 @@ EvaluationStore::EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::s
 
 void EvaluationStore::check_ranks_agree(const std::string& what, const std::vector<std::string>& keys) const {
   if (world_.size < 2) return;
-  std::uint64_t h = 1469598103934665603ull;  // FNV-1a: the same on every machine, unlike std::hash
-  for (const auto& k : keys)
-    for (const char c : k + '\n') h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-  if (!parallel::same_on_all_ranks(h)) throw std::runtime_error("calibration: MPI ranks differ in " + what);
+  Fnv1a h;
+  for (const auto& k : keys) h.add(k + '\n');
+  if (!parallel::same_on_all_ranks(h.value())) throw std::runtime_error("calibration: MPI ranks differ in " + what);
 }
 
 std::vector<double> EvaluationStore::to_x(const std::vector<double>& u) const {

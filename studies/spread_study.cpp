@@ -17,6 +17,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "core/fnv1a.hpp"
 #include "core/simulation.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/snapshot_file.hpp"
@@ -315,10 +316,9 @@ json fill_key(const SpreadConfig& config, const SpreadCase& c) {
 }
 
 std::string shared_fill_path(const std::string& fill_dir, const SpreadConfig& config, const SpreadCase& c) {
-  std::uint64_t h = 1469598103934665603ull;  // FNV-1a: the same name on every machine
-  for (const unsigned char ch : fill_key(config, c).dump()) h = (h ^ ch) * 1099511628211ull;
-  const std::string name = format("gap%.4gum-seed%llu-%016llx.h5", c.layer_gap * 1e6,
-                                  static_cast<unsigned long long>(c.seed), static_cast<unsigned long long>(h));
+  const std::string name = format("gap%.4gum-seed%llu-%s.h5", c.layer_gap * 1e6,
+                                  static_cast<unsigned long long>(c.seed),
+                                  Fnv1a().add(fill_key(config, c).dump()).hex().c_str());
   return (fs::path(fill_dir) / name).string();
 }
 
