@@ -306,6 +306,7 @@ Checkpoint read_file(const std::string& path) {
     throw std::runtime_error("checkpoint format version " + std::to_string(format_version) +
                              ", this build reads version " + std::to_string(checkpoint_format_version));
   Checkpoint c;
+  root.text("git_revision", c.written_by_git_revision);
   root.text("scene", c.scene);
   {
     H5Handle g = open_group(file, "state");

@@ -30,6 +30,9 @@ struct Checkpoint {
   std::vector<std::pair<std::string, double>> counters;  // the command's bookkeeping
   double snapshot_next = 0.0;                            // SnapshotRecorder::next_time()
   std::vector<StateSnapshot> snapshots;
+  // Set by read_checkpoint: the revision of the build that wrote the file (write_checkpoint
+  // always records this build's).
+  std::string written_by_git_revision;
 
   // The counter's value, or `fallback` if absent.
   double counter(const std::string& name, double fallback = 0.0) const;

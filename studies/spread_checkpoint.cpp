@@ -48,6 +48,7 @@ bool read_fill_checkpoint(const std::string& path, const std::string& key, Simul
   r.wall_time = c.counter("fill_wall_time_s");
   r.particle_steps = c.counter("fill_particle_steps");
   r.settled = c.counter("fill_settled") != 0.0;
+  r.git_revision = c.written_by_git_revision;
   snaps.restore(c.snapshot_next, c.snapshots);
   return true;
 }

@@ -23,6 +23,7 @@ struct FillRecord {
   double wall_time = 0.0;      // s
   double particle_steps = 0.0;
   bool settled = false;
+  std::string git_revision;    // of the build that ran the fill
 };
 
 // `key` identifies the fill and its config (fill_key(...).dump()): the cases that differ only in

@@ -253,6 +253,7 @@ FillRecord fill_stage(Simulation& sim, const SpreadConfig& cfg, const SpreadingL
   fill.cloud_packing = cfg.cloud_packing;
   insert_fill_cloud(sim, layout, fill);
   FillRecord r;
+  r.git_revision = git_revision();
   r.inserted = sim.particles().size();
   sim.prepare();
   const StageStats stats = settle_stage(sim, cfg.fill_rest, "fill", c, o, snaps, blade_front);
@@ -385,6 +386,9 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       write_fill_checkpoint(checkpoint, sim, key, filled_record, snaps);
       if (!shared.empty()) publish_shared_fill(checkpoint, shared, c, o);
     }
+    if (filled_record.git_revision != git_revision())
+      log_line(o, format("%s: warning: the filled bed was made by revision %s, this build is %s",
+                         c.name.c_str(), filled_record.git_revision.c_str(), git_revision()));
     const std::size_t inserted = filled_record.inserted, spill = filled_record.spill;
     const double spill_mass = filled_record.spill_mass;
     StageStats fill_stats;
@@ -614,6 +618,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
                       {"window_m", cfg.analysis.heap_window},
                       {"min_displacement_m", cfg.analysis.heap_min_displacement}};
     result["fill_reused_from"] = fill_reused_from;
+    result["fill_git_revision"] = filled_record.git_revision;  // differs from git_revision if reused from another build
     result["state_file"] = "result.h5";
     result["snapshots"] = snaps.snapshots().size();
 

@@ -14,6 +14,7 @@
 #include "core/simulation.hpp"
 #include "core/timestep.hpp"
 #include "io/checkpoint_file.hpp"
+#include "io/version.hpp"
 #include "support/verification.hpp"
 
 namespace fs = std::filesystem;
@@ -193,6 +194,7 @@ TEST(checkpoint, ThroughACheckpointFile) {
 
   const pb::io::Checkpoint r = pb::io::read_checkpoint(path);
   EXPECT_EQ(r.scene, c.scene);
+  EXPECT_EQ(r.written_by_git_revision, pb::git_revision());
   EXPECT_EQ(r.counter("particle_steps"), 5.1e5);
   EXPECT_EQ(r.counter("wall_time_s"), 2.5);
   EXPECT_EQ(r.counter("missing", -1.0), -1.0);

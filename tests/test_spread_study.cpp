@@ -2,6 +2,7 @@
 // synthetic results, scheduling, and a micro case end to end (files, rerun skip, the same result
 // on 1 and 2 threads, the CLI).
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <omp.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -16,9 +17,11 @@
 #include <sstream>
 
 #include "support/files.hpp"
+#include "io/hdf5_handle.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
+#include "io/version.hpp"
 #include "io/yaml_reader.hpp"
 #include "parallel/mpi_world.hpp"
 #include "studies/spread_config.hpp"
@@ -392,6 +395,21 @@ TEST(SpreadStudy, CaseResumesFromItsFilledBedBitIdentically) {
 }
 
 // The fill does not depend on the blade speed (the blade is parked until the spread), so a sweep
+// Rewrites the revision a checkpoint file says wrote it (a root attribute), as another build would have.
+void relabel_git_revision(const std::string& path, const char* revision) {
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0) << path;
+  ASSERT_GE(H5Adelete(file, "git_revision"), 0);
+  const hid_t type = pb::io::detail::h5_string_type();  // as the checkpoint writer stores text
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t attr = H5Acreate2(file, "git_revision", type, space, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(H5Awrite(attr, type, &revision), 0);
+  H5Aclose(attr);
+  H5Sclose(space);
+  H5Tclose(type);
+  H5Fclose(file);
+}
+
 // fills each (gap, seed) once: the case that fills leaves its bed in DIR/fills, the case at the
 // other speed starts from it and gives, bit for bit, the result it gives after its own fill.
 TEST(SpreadStudy, CasesAtTwoBladeSpeedsShareOneFillBitIdentically) {
@@ -431,6 +449,8 @@ TEST(SpreadStudy, CasesAtTwoBladeSpeedsShareOneFillBitIdentically) {
   const json alone = run_spread_case(c, k, (dir / "alone").string(), o);
   omp_set_num_threads(1);
   EXPECT_TRUE(alone["fill_reused_from"].is_null());
+  EXPECT_EQ(alone["fill_git_revision"], pb::git_revision());
+  EXPECT_EQ(results[reused]["fill_git_revision"], pb::git_revision());
   EXPECT_EQ(alone["particles"], results[reused]["particles"]);
   EXPECT_EQ(alone["bed"], results[reused]["bed"]);
   EXPECT_EQ(alone["reservoir"], results[reused]["reservoir"]);
@@ -442,6 +462,15 @@ TEST(SpreadStudy, CasesAtTwoBladeSpeedsShareOneFillBitIdentically) {
     EXPECT_EQ(a.position[i], b.position[i]) << i;
     EXPECT_EQ(a.velocity[i], b.velocity[i]) << i;
   }
+
+  // A shared bed filled by another build: the case that starts from it names that build.
+  relabel_git_revision(shared, "0123abc-elsewhere");
+  o.fill_dir = (fs::path(so.out_dir) / "fills").string();
+  const json from_other_build = run_spread_case(c, k, (dir / "other-build").string(), o);
+  omp_set_num_threads(1);
+  EXPECT_EQ(from_other_build["fill_reused_from"], shared);
+  EXPECT_EQ(from_other_build["fill_git_revision"], "0123abc-elsewhere");
+  EXPECT_EQ(from_other_build["git_revision"], pb::git_revision());
 
   // Another gap or seed is another fill.
   SpreadCase other_gap = k, other_seed = k;
