@@ -49,6 +49,7 @@ struct RunStats {
   double setup_wall_time_s = 0.0;
   std::size_t initial_particles = 0;
   int threads = 1;
+  std::string resumed_from_git_revision;  // of the build that wrote the checkpoint resumed from
 };
 
 double seconds_since(Clock::time_point start) {
@@ -137,6 +138,8 @@ nlohmann::json make_summary(const RunOptions& opts, const io::SceneConfig& scene
   j["seeds"] = scene.seeds();
   j["powderbed_version"] = version();
   j["git_revision"] = git_revision();
+  j["resumed_from_git_revision"] =  // the run's start came from that build
+      stats.resumed_from_git_revision.empty() ? nlohmann::json(nullptr) : nlohmann::json(stats.resumed_from_git_revision);
   j["state_file"] = "final.h5";
   j["xdmf_file"] = "final.xmf";
   j["config"] = scene.resolved_yaml;
@@ -202,6 +205,7 @@ bool resume_from_checkpoint(const fs::path& path, const io::SceneConfig& scene, 
   stats.wall_time_s = c.counter("wall_time_s");
   stats.setup_wall_time_s = c.counter("setup_wall_time_s");
   stats.initial_particles = static_cast<std::size_t>(c.counter("initial_particles"));
+  stats.resumed_from_git_revision = c.written_by_git_revision;
   snaps.restore(c.snapshot_next, c.snapshots);
   return true;
 }
@@ -232,6 +236,9 @@ void run_scene(const RunOptions& opts) {
     std::fprintf(stderr, resumed ? "powderbed run: resuming from %s at step %lld\n"
                                  : "powderbed run: no checkpoint %s; starting from step %lld\n",
                  checkpoint.string().c_str(), static_cast<long long>(sim->step_count()));
+  if (!opts.quiet && resumed && stats.resumed_from_git_revision != git_revision())
+    std::fprintf(stderr, "powderbed run: warning: %s was written by revision %s, this build is %s\n",
+                 checkpoint.string().c_str(), stats.resumed_from_git_revision.c_str(), git_revision());
 
   fs::create_directories(opts.out);
   run_steps(*sim, scene, opts, snaps, stats);

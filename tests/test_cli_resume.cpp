@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "support/checkpoint_label.hpp"
 #include "support/files.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/json_writer.hpp"
@@ -140,6 +141,8 @@ TEST_F(cli_resume, KilledRunResumesToTheSameFinalState) {
   ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before it was killed: make the scene longer";
   ASSERT_TRUE(fs::exists(killed / "checkpoint.h5"));
   EXPECT_FALSE(fs::exists(killed / "final.h5"));
+  // As if an older build had run the first part: the resumed run names it.
+  pbtest::relabel_git_revision((killed / "checkpoint.h5").string(), "0123abc-elsewhere");
 
   ASSERT_EQ(run("run '" + scene_ + "' --out '" + killed.string() +
                 "' --resume --threads 1 --checkpoint-every 0.2 --progress-interval 1000"),
@@ -149,6 +152,7 @@ TEST_F(cli_resume, KilledRunResumesToTheSameFinalState) {
   ASSERT_NE(at, std::string::npos) << err_;
   const long long step = std::stoll(err_.substr(err_.find(" at step ", at) + 9));
   EXPECT_GT(step, 0) << err_;
+  EXPECT_NE(err_.find("written by revision 0123abc-elsewhere"), std::string::npos) << err_;
   EXPECT_FALSE(fs::exists(killed / "checkpoint.h5")) << "removed once the result is written";
 
   const auto a = pb::io::read_particle_state((reference / "final.h5").string());
@@ -169,6 +173,8 @@ TEST_F(cli_resume, KilledRunResumesToTheSameFinalState) {
   EXPECT_EQ(sa["steps"], sb["steps"]);
   EXPECT_EQ(sa["initial_particles"], sb["initial_particles"]);
   EXPECT_EQ(sa["particle_steps_per_s"] > 0, sb["particle_steps_per_s"] > 0);
+  EXPECT_TRUE(sa["resumed_from_git_revision"].is_null());
+  EXPECT_EQ(sb["resumed_from_git_revision"], "0123abc-elsewhere");
 }
 
 TEST_F(cli_resume, CheckpointOfAnotherSceneIsRefusedAndAFinishedRunIsLeftAlone) {

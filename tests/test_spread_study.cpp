@@ -2,7 +2,6 @@
 // synthetic results, scheduling, and a micro case end to end (files, rerun skip, the same result
 // on 1 and 2 threads, the CLI).
 #include <gtest/gtest.h>
-#include <hdf5.h>
 #include <omp.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -16,8 +15,8 @@
 #include <regex>
 #include <sstream>
 
+#include "support/checkpoint_label.hpp"
 #include "support/files.hpp"
-#include "io/hdf5_handle.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
@@ -395,21 +394,6 @@ TEST(SpreadStudy, CaseResumesFromItsFilledBedBitIdentically) {
 }
 
 // The fill does not depend on the blade speed (the blade is parked until the spread), so a sweep
-// Rewrites the revision a checkpoint file says wrote it (a root attribute), as another build would have.
-void relabel_git_revision(const std::string& path, const char* revision) {
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  ASSERT_GE(file, 0) << path;
-  ASSERT_GE(H5Adelete(file, "git_revision"), 0);
-  const hid_t type = pb::io::detail::h5_string_type();  // as the checkpoint writer stores text
-  const hid_t space = H5Screate(H5S_SCALAR);
-  const hid_t attr = H5Acreate2(file, "git_revision", type, space, H5P_DEFAULT, H5P_DEFAULT);
-  ASSERT_GE(H5Awrite(attr, type, &revision), 0);
-  H5Aclose(attr);
-  H5Sclose(space);
-  H5Tclose(type);
-  H5Fclose(file);
-}
-
 // fills each (gap, seed) once: the case that fills leaves its bed in DIR/fills, the case at the
 // other speed starts from it and gives, bit for bit, the result it gives after its own fill.
 TEST(SpreadStudy, CasesAtTwoBladeSpeedsShareOneFillBitIdentically) {
@@ -464,7 +448,7 @@ TEST(SpreadStudy, CasesAtTwoBladeSpeedsShareOneFillBitIdentically) {
   }
 
   // A shared bed filled by another build: the case that starts from it names that build.
-  relabel_git_revision(shared, "0123abc-elsewhere");
+  pbtest::relabel_git_revision(shared, "0123abc-elsewhere");
   o.fill_dir = (fs::path(so.out_dir) / "fills").string();
   const json from_other_build = run_spread_case(c, k, (dir / "other-build").string(), o);
   omp_set_num_threads(1);
