@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <ranges>
@@ -230,14 +232,34 @@ inline void add_reactions_from_lower_ranges(const ForceViews& f, std::size_t i, 
   }
 }
 
+// Gravity and the second half kick of velocity Verlet (final_kick > 0) for particles
+// [begin, end), whose forces and torques hold everything else: one branch-free loop over restrict
+// parameters, which GCC vectorises (out of line: inlined, the restrict qualifiers are lost).
+[[gnu::noinline]] void add_gravity_and_kick(Vec3* __restrict force, const Vec3* __restrict torque,
+                          Vec3* __restrict velocity, Vec3* __restrict spin,
+                          const double* __restrict mass, const double* __restrict inverse_mass,
+                          const double* __restrict inverse_inertia, const Vec3 gravity,
+                          double final_kick, std::size_t begin, std::size_t end) {
+  if (final_kick > 0.0) {
+    for (std::size_t i = begin; i < end; ++i) {
+      force[i] += mass[i] * gravity;
+      velocity[i] += final_kick * inverse_mass[i] * force[i];
+      spin[i] += final_kick * inverse_inertia[i] * torque[i];
+    }
+  } else {
+    for (std::size_t i = begin; i < end; ++i) force[i] += mass[i] * gravity;
+  }
+}
+
 // Pass 2 over particles [begin, end): the reactions pass 1 stored for partners in a higher range
 // (pairs with i below the first particle of the partner's pass-1 range, added with i falling, each
-// read from the buffer of the range that holds i), walls, gravity, and the final kick.
+// read from the buffer of the range that holds i), walls, then gravity and the final kick.
 void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstOverlap& worst) {
   const std::vector<Wall>& walls = *f.walls;
   int range = 0;  // pass-1 range of particle i
   for (std::size_t i = begin; i < end; ++i) {
     while (i >= f.pair_bounds[range + 1]) ++range;
+    if (range == 0 && f.wall_begin[i] == f.wall_begin[i + 1]) continue;  // nothing to add here
     Vec3 force = f.force[i], torque = f.torque[i];
     if (range > 0) add_reactions_from_lower_ranges(f, i, range, force, torque);
     for (std::uint32_t e = f.wall_begin[i]; e < f.wall_begin[i + 1]; ++e) {
@@ -260,14 +282,11 @@ void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstO
       torque += res.torque_on_i;
       worst.offer(kin.geometry.overlap, f.radius[i], i, -1, f.id);
     }
-    force += f.mass[i] * f.gravity;
     f.force[i] = force;
     f.torque[i] = torque;
-    if (f.final_kick > 0.0) {  // second half kick of velocity Verlet, fused into the gather
-      f.velocity[i] += f.final_kick * f.inverse_mass[i] * force;
-      f.spin[i] += f.final_kick * f.inverse_inertia[i] * torque;
-    }
   }
+  add_gravity_and_kick(f.force, f.torque, f.velocity, f.spin, f.mass, f.inverse_mass,
+                       f.inverse_inertia, f.gravity, f.final_kick, begin, end);
 }
 
 // Both passes for thread `thread` of a team of `threads`; called inside a parallel region by every
@@ -287,22 +306,45 @@ void force_passes(const ForceViews& f, int thread, int threads, WorstOverlap& mi
   }
 }
 
+// The bits of a double. For doubles >= +0 (and the magnitudes |x|) their order as unsigned
+// integers is their order as numbers, with +inf and every NaN above all finite values; an integer
+// max reduction vectorises where a floating-point one with a finiteness test does not.
+inline std::uint64_t bits_of(double x) { return std::bit_cast<std::uint64_t>(x); }
+inline constexpr std::uint64_t infinity_bits = 0x7FF0000000000000ull;
+inline constexpr std::uint64_t magnitude_mask = 0x7FFFFFFFFFFFFFFFull;
+
 // First half of velocity Verlet for particles [begin, end): kick, drift; returns the largest
 // squared displacement since the lists were built, or NaN if a position or spin is not finite.
+// No branch in the loop, and restrict parameters of a function kept out of line (GCC loses
+// restrict on inlining and on local pointers), so that it vectorises.
+[[gnu::noinline]] double kick_and_drift_range(Vec3* __restrict velocity, Vec3* __restrict position,
+                            Vec3* __restrict spin, const Vec3* __restrict force,
+                            const Vec3* __restrict torque, const double* __restrict inverse_mass,
+                            const double* __restrict inverse_inertia,
+                            const Vec3* __restrict position_at_build, std::size_t begin,
+                            std::size_t end, double dt) {
+  const double half = 0.5 * dt;
+  std::uint64_t max_disp2_bits = 0;  // bits_of(+0.0); a NaN or infinite d2 lands at or above infinity_bits
+  std::uint64_t max_spin_bits = 0;   // of |omega| components, likewise
+  for (std::size_t i = begin; i < end; ++i) {
+    velocity[i] += half * inverse_mass[i] * force[i];
+    position[i] += dt * velocity[i];
+    spin[i] += half * inverse_inertia[i] * torque[i];
+    const double d2 = (position[i] - position_at_build[i]).squaredNorm();  // >= +0 or NaN
+    max_disp2_bits = std::max(max_disp2_bits, bits_of(d2));
+    max_spin_bits = std::max(max_spin_bits, bits_of(spin[i].x()) & magnitude_mask);
+    max_spin_bits = std::max(max_spin_bits, bits_of(spin[i].y()) & magnitude_mask);
+    max_spin_bits = std::max(max_spin_bits, bits_of(spin[i].z()) & magnitude_mask);
+  }
+  const bool finite = max_disp2_bits < infinity_bits && max_spin_bits < infinity_bits;
+  return finite ? std::bit_cast<double>(max_disp2_bits) : std::numeric_limits<double>::quiet_NaN();
+}
+
 double kick_and_drift(Particles& P, const Vec3* position_at_build, std::size_t begin,
                       std::size_t end, double dt) {
-  const double half = 0.5 * dt;
-  double max_disp2 = 0.0;
-  bool finite = true;
-  for (std::size_t i = begin; i < end; ++i) {
-    P.velocity[i] += half * P.inverse_mass[i] * P.force[i];
-    P.position[i] += dt * P.velocity[i];
-    P.angular_velocity[i] += half * P.inverse_inertia[i] * P.torque[i];
-    const double d2 = (P.position[i] - position_at_build[i]).squaredNorm();
-    if (!std::isfinite(d2) || !P.angular_velocity[i].allFinite()) finite = false;
-    else max_disp2 = std::max(max_disp2, d2);
-  }
-  return finite ? max_disp2 : std::numeric_limits<double>::quiet_NaN();
+  return kick_and_drift_range(P.velocity.data(), P.position.data(), P.angular_velocity.data(),
+                              P.force.data(), P.torque.data(), P.inverse_mass.data(),
+                              P.inverse_inertia.data(), position_at_build, begin, end, dt);
 }
 
 // What a step does after kick and drift, decided from every thread's largest squared displacement
