@@ -175,6 +175,27 @@ TEST(BlowUpGuard, NonFiniteVelocityIsReportedWithItsParticle) {
   }
 }
 
+// The finiteness test also covers the spin (kick_and_drift's second reduction): an infinite
+// angular velocity, with a finite position and no contact, stops the run at the first step,
+// naming the particle. (Negative finite spins must not trip it: every rolling test checks that.)
+TEST(BlowUpGuard, NonFiniteSpinIsReportedWithItsParticle) {
+  omp_set_num_threads(1);
+  const double dt = 1e-8;
+  pb::Simulation sim({pbtest::paper_material()}, {}, small_box(dt));
+  sim.add_particle(Vec3(2e-5, 0, 0), 14e-6, 0, Vec3(0.1, 0, 0));
+  const auto bad = sim.add_particle(Vec3(-2e-5, 0, 0), 14e-6, 0, Vec3::Zero(),
+                                    Vec3(0, -std::numeric_limits<double>::infinity(), 0));
+  try {
+    sim.run(3);
+    FAIL() << "no BlowUpError";
+  } catch (const pb::BlowUpError& e) {
+    EXPECT_EQ(e.particle_a, bad);
+    EXPECT_EQ(e.particle_b, -1);
+    EXPECT_EQ(e.step, 1);
+    EXPECT_REL_NEAR(e.time, dt, 1e-12);
+  }
+}
+
 // ---------------------------------------------------------------- insertion
 
 pb::InsertionSpec paper_spec(std::size_t n, std::uint64_t seed) {
