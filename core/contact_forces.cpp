@@ -235,7 +235,8 @@ inline void add_reactions_from_lower_ranges(const ForceViews& f, std::size_t i, 
 // Gravity and the second half kick of velocity Verlet (final_kick > 0) for particles
 // [begin, end), whose forces and torques hold everything else: one branch-free loop over restrict
 // parameters, which GCC vectorises (out of line: inlined, the restrict qualifiers are lost).
-[[gnu::noinline]] void add_gravity_and_kick(Vec3* __restrict force, const Vec3* __restrict torque,
+[[gnu::noinline]]
+void add_gravity_and_kick(Vec3* __restrict force, const Vec3* __restrict torque,
                           Vec3* __restrict velocity, Vec3* __restrict spin,
                           const double* __restrict mass, const double* __restrict inverse_mass,
                           const double* __restrict inverse_inertia, const Vec3 gravity,
@@ -317,14 +318,16 @@ inline constexpr std::uint64_t magnitude_mask = 0x7FFFFFFFFFFFFFFFull;
 // squared displacement since the lists were built, or NaN if a position or spin is not finite.
 // No branch in the loop, and restrict parameters of a function kept out of line (GCC loses
 // restrict on inlining and on local pointers), so that it vectorises.
-[[gnu::noinline]] double kick_and_drift_range(Vec3* __restrict velocity, Vec3* __restrict position,
+[[gnu::noinline]]
+double kick_and_drift_range(Vec3* __restrict velocity, Vec3* __restrict position,
                             Vec3* __restrict spin, const Vec3* __restrict force,
                             const Vec3* __restrict torque, const double* __restrict inverse_mass,
                             const double* __restrict inverse_inertia,
                             const Vec3* __restrict position_at_build, std::size_t begin,
                             std::size_t end, double dt) {
   const double half = 0.5 * dt;
-  std::uint64_t max_disp2_bits = 0;  // bits_of(+0.0); a NaN or infinite d2 lands at or above infinity_bits
+  std::uint64_t max_disp2_bits = 0;  // bits_of(+0.0); a NaN or infinite d2 ends at or above
+                                     // infinity_bits
   std::uint64_t max_spin_bits = 0;   // of |omega| components, likewise
   for (std::size_t i = begin; i < end; ++i) {
     velocity[i] += half * inverse_mass[i] * force[i];
