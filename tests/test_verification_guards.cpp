@@ -157,13 +157,14 @@ TEST(BlowUpGuard, WallOverlapReportsTheParticleAndNoPartner) {
   }
 }
 
-TEST(BlowUpGuard, NonFiniteVelocityIsReportedWithItsParticle) {
+// Two spheres apart, one of them given `velocity` and `spin`: the run must stop at step 1 with a
+// BlowUpError that names that particle alone.
+void expect_first_step_blow_up_of(const Vec3& velocity, const Vec3& spin) {
   omp_set_num_threads(1);
   const double dt = 1e-8;
   pb::Simulation sim({pbtest::paper_material()}, {}, small_box(dt));
   sim.add_particle(Vec3(2e-5, 0, 0), 14e-6, 0, Vec3(0.1, 0, 0));
-  const auto bad = sim.add_particle(Vec3(-2e-5, 0, 0), 14e-6, 0,
-                                    Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0));
+  const auto bad = sim.add_particle(Vec3(-2e-5, 0, 0), 14e-6, 0, velocity, spin);
   try {
     sim.run(3);
     FAIL() << "no BlowUpError";
@@ -175,25 +176,15 @@ TEST(BlowUpGuard, NonFiniteVelocityIsReportedWithItsParticle) {
   }
 }
 
+TEST(BlowUpGuard, NonFiniteVelocityIsReportedWithItsParticle) {
+  expect_first_step_blow_up_of(Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0), Vec3::Zero());
+}
+
 // The finiteness test also covers the spin (kick_and_drift's second reduction): an infinite
 // angular velocity, with a finite position and no contact, stops the run at the first step,
 // naming the particle. (Negative finite spins must not trip it: every rolling test checks that.)
 TEST(BlowUpGuard, NonFiniteSpinIsReportedWithItsParticle) {
-  omp_set_num_threads(1);
-  const double dt = 1e-8;
-  pb::Simulation sim({pbtest::paper_material()}, {}, small_box(dt));
-  sim.add_particle(Vec3(2e-5, 0, 0), 14e-6, 0, Vec3(0.1, 0, 0));
-  const auto bad = sim.add_particle(Vec3(-2e-5, 0, 0), 14e-6, 0, Vec3::Zero(),
-                                    Vec3(0, -std::numeric_limits<double>::infinity(), 0));
-  try {
-    sim.run(3);
-    FAIL() << "no BlowUpError";
-  } catch (const pb::BlowUpError& e) {
-    EXPECT_EQ(e.particle_a, bad);
-    EXPECT_EQ(e.particle_b, -1);
-    EXPECT_EQ(e.step, 1);
-    EXPECT_REL_NEAR(e.time, dt, 1e-12);
-  }
+  expect_first_step_blow_up_of(Vec3::Zero(), Vec3(0, -std::numeric_limits<double>::infinity(), 0));
 }
 
 // ---------------------------------------------------------------- insertion
