@@ -1,7 +1,8 @@
 // The force pass of one step: every contact's force and torque, summed per particle in a fixed
 // order (own pairs, pairs as partner with the lower particle falling, walls, gravity), so results
 // do not depend on thread count.
-// A step that needs no list rebuild runs its integration and both passes in one parallel region.
+// A step that needs no list rebuild runs its integration and both passes in one parallel region;
+// inside run(), that region also does the next step's kick and drift after the final kick.
 #include <omp.h>
 
 #include <algorithm>
@@ -112,6 +113,14 @@ struct ForceViews {
   Vec3 gravity;
   double dt;          // 0: no history increment
   double final_kick;  // > 0: also v += final_kick F / m
+  // > 0: after the final kick, also the next step's first half kick and drift (its time step),
+  // which needs nothing from the other threads: each range's largest squared displacement since
+  // the build (NaN if not finite) goes to next_max_disp2[range], its busy time to drift_busy.
+  double next_drift_dt;
+  Vec3* position;  // the same array as x, written only by the drift, after all reads of x
+  const Vec3* position_at_build;
+  double* next_max_disp2;
+  double* drift_busy;
   // The particles cut into `ranges` contiguous ranges per pass (one per planned thread), and the
   // busy time of each range.
   int ranges;
@@ -232,6 +241,43 @@ inline void add_reactions_from_lower_ranges(const ForceViews& f, std::size_t i, 
   }
 }
 
+// The bits of a double. For doubles >= +0 (and the magnitudes |x|) their order as unsigned
+// integers is their order as numbers, with +inf and every NaN above all finite values; an integer
+// max reduction vectorises where a floating-point one with a finiteness test does not.
+inline std::uint64_t bits_of(double x) { return std::bit_cast<std::uint64_t>(x); }
+inline constexpr std::uint64_t infinity_bits = 0x7FF0000000000000ull;
+inline constexpr std::uint64_t magnitude_mask = 0x7FFFFFFFFFFFFFFFull;
+
+// The largest squared displacement since the build and the largest spin component of a range,
+// as bits (a NaN or infinite value ends at or above infinity_bits).
+struct DriftMaxima {
+  std::uint64_t disp2_bits = 0;  // bits_of(+0.0)
+  std::uint64_t spin_bits = 0;
+  // The largest squared displacement, or NaN if a position or spin is not finite.
+  double result() const {
+    const bool finite = disp2_bits < infinity_bits && spin_bits < infinity_bits;
+    return finite ? std::bit_cast<double>(disp2_bits) : std::numeric_limits<double>::quiet_NaN();
+  }
+};
+
+// First half of velocity Verlet for one particle: kick, drift, and its part of the maxima. The
+// one body of both loops below, so that both do the same operations in the same order.
+[[gnu::always_inline]] inline void kick_and_drift_one(Vec3& velocity, Vec3& position, Vec3& spin,
+                                                      const Vec3& force, const Vec3& torque,
+                                                      double inverse_mass, double inverse_inertia,
+                                                      const Vec3& position_at_build, double dt,
+                                                      DriftMaxima& m) {
+  const double half = 0.5 * dt;
+  velocity += half * inverse_mass * force;
+  position += dt * velocity;
+  spin += half * inverse_inertia * torque;
+  const double d2 = (position - position_at_build).squaredNorm();  // >= +0 or NaN
+  m.disp2_bits = std::max(m.disp2_bits, bits_of(d2));
+  m.spin_bits = std::max(m.spin_bits, bits_of(spin.x()) & magnitude_mask);
+  m.spin_bits = std::max(m.spin_bits, bits_of(spin.y()) & magnitude_mask);
+  m.spin_bits = std::max(m.spin_bits, bits_of(spin.z()) & magnitude_mask);
+}
+
 // Gravity and the second half kick of velocity Verlet (final_kick > 0) for particles
 // [begin, end), whose forces and torques hold everything else: one branch-free loop over restrict
 // parameters, which GCC vectorises (out of line: inlined, the restrict qualifiers are lost).
@@ -250,6 +296,29 @@ void add_gravity_and_kick(Vec3* __restrict force, const Vec3* __restrict torque,
   } else {
     for (std::size_t i = begin; i < end; ++i) force[i] += mass[i] * gravity;
   }
+}
+
+// The same, followed at once by the next step's kick and drift (kick_and_drift_one): one sweep
+// over the particles instead of two, with the same operations in the same order. Returns the
+// range's largest squared displacement since the build (NaN: not finite).
+[[gnu::noinline]]
+double add_gravity_kick_and_drift(Vec3* __restrict force, const Vec3* __restrict torque,
+                                  Vec3* __restrict velocity, Vec3* __restrict spin,
+                                  Vec3* __restrict position, const Vec3* __restrict position_at_build,
+                                  const double* __restrict mass,
+                                  const double* __restrict inverse_mass,
+                                  const double* __restrict inverse_inertia, const Vec3 gravity,
+                                  double final_kick, double next_dt, std::size_t begin,
+                                  std::size_t end) {
+  DriftMaxima m;
+  for (std::size_t i = begin; i < end; ++i) {
+    force[i] += mass[i] * gravity;
+    velocity[i] += final_kick * inverse_mass[i] * force[i];
+    spin[i] += final_kick * inverse_inertia[i] * torque[i];
+    kick_and_drift_one(velocity[i], position[i], spin[i], force[i], torque[i], inverse_mass[i],
+                       inverse_inertia[i], position_at_build[i], next_dt, m);
+  }
+  return m.result();
 }
 
 // Pass 2 over particles [begin, end): the reactions pass 1 stored for partners in a higher range
@@ -286,8 +355,21 @@ void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstO
     f.force[i] = force;
     f.torque[i] = torque;
   }
-  add_gravity_and_kick(f.force, f.torque, f.velocity, f.spin, f.mass, f.inverse_mass,
-                       f.inverse_inertia, f.gravity, f.final_kick, begin, end);
+}
+
+// Gravity and the final kick of particles [begin, end) after their gather, and with
+// next_drift_dt > 0 the next step's kick and drift of the same particles.
+void finish_range(const ForceViews& f, int range, std::size_t begin, std::size_t end) {
+  if (!(f.next_drift_dt > 0.0)) {
+    add_gravity_and_kick(f.force, f.torque, f.velocity, f.spin, f.mass, f.inverse_mass,
+                         f.inverse_inertia, f.gravity, f.final_kick, begin, end);
+    return;
+  }
+  const double start = omp_get_wtime();
+  f.next_max_disp2[range] = add_gravity_kick_and_drift(
+      f.force, f.torque, f.velocity, f.spin, f.position, f.position_at_build, f.mass,
+      f.inverse_mass, f.inverse_inertia, f.gravity, f.final_kick, f.next_drift_dt, begin, end);
+  f.drift_busy[range] = omp_get_wtime() - start;
 }
 
 // Both passes for thread `thread` of a team of `threads`; called inside a parallel region by every
@@ -303,16 +385,10 @@ void force_passes(const ForceViews& f, int thread, int threads, WorstOverlap& mi
   for (int r = thread; r < f.ranges; r += threads) {
     const double start = omp_get_wtime();
     gather_pass(f, f.gather_bounds[r], f.gather_bounds[r + 1], mine);
+    finish_range(f, r, f.gather_bounds[r], f.gather_bounds[r + 1]);
     f.gather_busy[r] = omp_get_wtime() - start;
   }
 }
-
-// The bits of a double. For doubles >= +0 (and the magnitudes |x|) their order as unsigned
-// integers is their order as numbers, with +inf and every NaN above all finite values; an integer
-// max reduction vectorises where a floating-point one with a finiteness test does not.
-inline std::uint64_t bits_of(double x) { return std::bit_cast<std::uint64_t>(x); }
-inline constexpr std::uint64_t infinity_bits = 0x7FF0000000000000ull;
-inline constexpr std::uint64_t magnitude_mask = 0x7FFFFFFFFFFFFFFFull;
 
 // First half of velocity Verlet for particles [begin, end): kick, drift; returns the largest
 // squared displacement since the lists were built, or NaN if a position or spin is not finite.
@@ -325,22 +401,11 @@ double kick_and_drift_range(Vec3* __restrict velocity, Vec3* __restrict position
                             const double* __restrict inverse_inertia,
                             const Vec3* __restrict position_at_build, std::size_t begin,
                             std::size_t end, double dt) {
-  const double half = 0.5 * dt;
-  std::uint64_t max_disp2_bits = 0;  // bits_of(+0.0); a NaN or infinite d2 ends at or above
-                                     // infinity_bits
-  std::uint64_t max_spin_bits = 0;   // of |omega| components, likewise
-  for (std::size_t i = begin; i < end; ++i) {
-    velocity[i] += half * inverse_mass[i] * force[i];
-    position[i] += dt * velocity[i];
-    spin[i] += half * inverse_inertia[i] * torque[i];
-    const double d2 = (position[i] - position_at_build[i]).squaredNorm();  // >= +0 or NaN
-    max_disp2_bits = std::max(max_disp2_bits, bits_of(d2));
-    max_spin_bits = std::max(max_spin_bits, bits_of(spin[i].x()) & magnitude_mask);
-    max_spin_bits = std::max(max_spin_bits, bits_of(spin[i].y()) & magnitude_mask);
-    max_spin_bits = std::max(max_spin_bits, bits_of(spin[i].z()) & magnitude_mask);
-  }
-  const bool finite = max_disp2_bits < infinity_bits && max_spin_bits < infinity_bits;
-  return finite ? std::bit_cast<double>(max_disp2_bits) : std::numeric_limits<double>::quiet_NaN();
+  DriftMaxima m;
+  for (std::size_t i = begin; i < end; ++i)
+    kick_and_drift_one(velocity[i], position[i], spin[i], force[i], torque[i], inverse_mass[i],
+                       inverse_inertia[i], position_at_build[i], dt, m);
+  return m.result();
 }
 
 double kick_and_drift(Particles& P, const Vec3* position_at_build, std::size_t begin,
@@ -373,7 +438,8 @@ StepDecision decide_step(const double* max_disp2_by_thread, int threads, double 
 
 }  // namespace
 
-ForceViews Simulation::plan_forces(bool update_history, double final_kick, int team) {
+ForceViews Simulation::plan_forces(bool update_history, double final_kick, int team,
+                                   bool drift_next) {
   const std::size_t n = particles_.size();
   wall_offsets_now_.resize(walls_.size());  // member scratch: no allocation per step
   wall_velocities_now_.resize(walls_.size());
@@ -391,6 +457,13 @@ ForceViews Simulation::plan_forces(bool update_history, double final_kick, int t
   f.gravity = settings_.gravity.at(time_);
   f.dt = update_history ? settings_.timestep : 0.0;
   f.final_kick = final_kick;
+  f.next_drift_dt = drift_next && final_kick > 0.0 ? settings_.timestep : 0.0;
+  f.position = particles_.position.data();
+  f.position_at_build = position_at_build_.data();
+  next_max_disp2_.assign(team, 0.0);
+  drift_busy_now_.assign(team, 0.0);
+  f.next_max_disp2 = next_max_disp2_.data();
+  f.drift_busy = drift_busy_now_.data();
   pair_bounds_now_.resize(team + 1);
   gather_bounds_now_.resize(team + 1);
   for (int t = 0; t <= team; ++t) {
@@ -416,11 +489,18 @@ void Simulation::finish_forces(double start, double ratio, std::int64_t a, std::
     profile_.pair_pass_s.resize(pair_busy_now_.size(), 0.0);
     profile_.gather_pass_s.resize(gather_busy_now_.size(), 0.0);
   }
+  // The next step's kick and drift, if done after the gather, count as integration: each
+  // range's share leaves its gather time, and the least of them (time every thread spent on
+  // it) leaves the force time.
+  double drift_s = std::numeric_limits<double>::infinity();
   for (std::size_t t = 0; t < pair_busy_now_.size(); ++t) {
     profile_.pair_pass_s[t] += pair_busy_now_[t];
-    profile_.gather_pass_s[t] += gather_busy_now_[t];
+    profile_.gather_pass_s[t] += gather_busy_now_[t] - drift_busy_now_[t];
+    drift_s = std::min(drift_s, drift_busy_now_[t]);
   }
-  profile_.force_s += omp_get_wtime() - start;
+  if (pair_busy_now_.empty()) drift_s = 0.0;
+  profile_.integrate_s += drift_s;
+  profile_.force_s += omp_get_wtime() - start - drift_s;
   check_overlap_guard(ratio, a, b);
 }
 
@@ -428,9 +508,9 @@ int Simulation::team_size() const {
   return particles_.size() >= settings_.min_particles_for_threads ? omp_get_max_threads() : 1;
 }
 
-void Simulation::compute_forces(bool update_history, double final_kick) {
+void Simulation::compute_forces(bool update_history, double final_kick, bool drift_next) {
   const int team = team_size();
-  const ForceViews f = plan_forces(update_history, final_kick, team);
+  const ForceViews f = plan_forces(update_history, final_kick, team, drift_next);
   WorstOverlap worst;
   const double start = omp_get_wtime();
 #pragma omp parallel num_threads(team)
@@ -440,15 +520,27 @@ void Simulation::compute_forces(bool update_history, double final_kick) {
 #pragma omp critical
     worst.merge(mine);
   }
+  adopt_next_drift(f);
   finish_forces(start, worst.ratio, worst.a, worst.b);
 }
 
-bool Simulation::integrate_and_compute_forces(double wall_displacement) {
+// After a force region that also did the next step's kick and drift (and before the overlap
+// guard, which may throw): the next step must not do them again.
+void Simulation::adopt_next_drift(const ForceViews& f) {
+  drifted_ahead_ = f.next_drift_dt > 0.0;
+  if (drifted_ahead_) std::swap(thread_max_disp2_, next_max_disp2_);
+}
+
+bool Simulation::integrate_and_compute_forces(double wall_displacement, bool drift_next) {
   const std::size_t n = particles_.size();
   const double dt = settings_.timestep, skin = settings_.skin;
   const int team = team_size();
-  const ForceViews f = plan_forces(true, 0.5 * dt, team);
-  thread_max_disp2_.assign(team, 0.0);
+  // Kick and drift were done by the previous step's force region, which left each range's
+  // largest displacement in thread_max_disp2_.
+  const bool drifted = drifted_ahead_;
+  drifted_ahead_ = false;
+  const ForceViews f = plan_forces(true, 0.5 * dt, team, drift_next);
+  if (!drifted) thread_max_disp2_.assign(team, 0.0);
   WorstOverlap worst;
   const double start = omp_get_wtime();
   double forces_start = start;
@@ -456,14 +548,17 @@ bool Simulation::integrate_and_compute_forces(double wall_displacement) {
 #pragma omp parallel num_threads(team)
   {
     const int thread = omp_get_thread_num(), threads = omp_get_num_threads();
-    thread_max_disp2_[thread] =
-        kick_and_drift(particles_, position_at_build_.data(), n * thread / threads,
-                       n * (thread + 1) / threads, dt);
+    if (!drifted) {
+      thread_max_disp2_[thread] =
+          kick_and_drift(particles_, position_at_build_.data(), n * thread / threads,
+                         n * (thread + 1) / threads, dt);
 #pragma omp barrier
+    }
     // Every thread reads all threads' displacements and comes to the same decision, so no thread
     // waits at a second barrier for one thread to decide.
-    const StepDecision decision = decide_step(thread_max_disp2_.data(), threads, skin,
-                                              wall_displacement, needs_rebuild_);
+    const StepDecision decision =
+        decide_step(thread_max_disp2_.data(), static_cast<int>(thread_max_disp2_.size()), skin,
+                    wall_displacement, needs_rebuild_);
     if (thread == 0) {
       finite = decision.finite;
       rebuild = decision.rebuild;
@@ -477,6 +572,7 @@ bool Simulation::integrate_and_compute_forces(double wall_displacement) {
   profile_.integrate_s += forces_start - start;
   if (!finite) report_non_finite();
   if (rebuild) return false;
+  adopt_next_drift(f);
   finish_forces(forces_start, worst.ratio, worst.a, worst.b);
   return true;
 }

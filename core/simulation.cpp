@@ -143,18 +143,20 @@ void Simulation::check_overlap_guard(double worst_ratio, std::int64_t a, std::in
   throw BlowUpError(msg.str(), a, b, step_, time_);
 }
 
-void Simulation::step() {
+void Simulation::step() { advance(false); }
+
+void Simulation::advance(bool drift_next) {
   if (!prepared_) prepare();
   time_ += settings_.timestep;
   ++step_;
   double wall_disp = 0.0;
   for (std::size_t w = 0; w < walls_.size(); ++w)
     wall_disp = std::max(wall_disp, (wall_offset(w) - wall_offset_at_build_[w]).norm());
-  if (!integrate_and_compute_forces(wall_disp)) {
+  if (!integrate_and_compute_forces(wall_disp, drift_next)) {
     const double rebuild_start = omp_get_wtime();
     rebuild();
     profile_.rebuild_s += omp_get_wtime() - rebuild_start;
-    compute_forces(true, 0.5 * settings_.timestep);
+    compute_forces(true, 0.5 * settings_.timestep, drift_next);
   }
   ++profile_.steps;
 }
@@ -173,7 +175,7 @@ void Simulation::report_non_finite() const {
 }
 
 void Simulation::run(std::int64_t steps) {
-  for (std::int64_t s = 0; s < steps; ++s) step();
+  for (std::int64_t s = 0; s < steps; ++s) advance(s + 1 < steps);
 }
 
 double Simulation::kinetic_energy() const {

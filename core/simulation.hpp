@@ -72,6 +72,10 @@ class Simulation {
   void set_gravity(const GravitySchedule& gravity) { settings_.gravity = gravity; }
 
   void step();
+  // `steps` steps; each but the last does its final kick and the next step's kick and drift in
+  // one sweep (the same operations as step() by step(), to the bit). If a step throws (a
+  // BlowUpError), the state may already hold the next step's kick and drift: run() or step()
+  // continue from it exactly, and save_state() refuses it.
   void run(std::int64_t steps);
 
   double time() const { return time_; }
@@ -110,11 +114,17 @@ class Simulation {
  private:
   void rebuild();
   // Forces and torques at the current state; final_kick > 0 also applies v += final_kick F / m.
-  void compute_forces(bool update_history, double final_kick = 0.0);
+  // drift_next: also the next step's kick and drift (see advance()).
+  void compute_forces(bool update_history, double final_kick = 0.0, bool drift_next = false);
   // Kick, drift and, unless the lists must be rebuilt first, the forces and the final kick, in
   // one parallel region. Returns false (forces not computed) if the lists must be rebuilt.
-  bool integrate_and_compute_forces(double wall_displacement);
-  ForceViews plan_forces(bool update_history, double final_kick, int team);
+  bool integrate_and_compute_forces(double wall_displacement, bool drift_next);
+  ForceViews plan_forces(bool update_history, double final_kick, int team, bool drift_next);
+  void adopt_next_drift(const ForceViews& f);
+  // One step. drift_next: the next step follows at once, with nothing reading or changing the
+  // state in between (inside run()), so this step's force region also does the next step's kick
+  // and drift, in the same sweep as its final kick.
+  void advance(bool drift_next);
   void finish_forces(double start, double ratio, std::int64_t a, std::int64_t b);
   int team_size() const;
   [[noreturn]] void report_non_finite() const;
@@ -135,12 +145,18 @@ class Simulation {
   std::vector<Vec3> wall_offsets_now_, wall_velocities_now_;  // scratch of compute_forces
   AdaptiveSplit pair_split_, gather_split_;  // threads' shares of the two force passes
   std::vector<std::size_t> pair_bounds_now_, gather_bounds_now_;
-  std::vector<double> pair_busy_now_, gather_busy_now_, thread_max_disp2_;
+  std::vector<double> pair_busy_now_, gather_busy_now_, drift_busy_now_;
+  // Largest squared displacement since the build per thread (or range) after the kick and drift
+  // of this step, and of the next step when the force region did it (next_max_disp2_).
+  std::vector<double> thread_max_disp2_, next_max_disp2_;
   std::vector<RangeReactions> reactions_now_;  // per pass-1 range; capacity kept across steps
   double time_ = 0.0;
   std::int64_t step_ = 0;
   bool needs_rebuild_ = true;
   bool prepared_ = false;
+  // The current step's kick and drift were done by the previous step (advance(true)); only
+  // inside run(), or after it threw.
+  bool drifted_ahead_ = false;
   double grid_radius_ = 0.0;
   double max_overlap_ratio_ = 0.0;
   std::int64_t rebuilds_ = 0;

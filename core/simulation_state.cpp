@@ -1,5 +1,6 @@
 // Simulation::save_state / restore_state: a copy of the engine's memory (simulation_state.hpp).
 #include <sstream>
+#include <stdexcept>
 
 #include "simulation.hpp"
 
@@ -48,6 +49,9 @@ void check_consistent(const SimulationState& s, std::size_t walls, std::size_t m
 }  // namespace
 
 SimulationState Simulation::save_state() const {
+  // Only after an exception escaped run() mid-step: the positions are already half a step on.
+  if (drifted_ahead_)
+    throw std::logic_error("save_state: the state is between a step's kick and its forces");
   SimulationState s;
   s.particles = particles_;
   const ContactLists& L = lists_;
@@ -115,6 +119,7 @@ void Simulation::restore_state(const SimulationState& s) {
   rebuilds_ = s.rebuilds;
   needs_rebuild_ = s.needs_rebuild;
   prepared_ = s.prepared;
+  drifted_ahead_ = false;
   for (std::size_t w = 0; w < walls_.size(); ++w) walls_[w].motion = s.wall_motion[w];
   wall_base_ = s.wall_base;
   time_ = s.time;

@@ -297,7 +297,9 @@ struct FinalState {
   std::int64_t rebuilds = 0;
 };
 
-FinalState pour(int threads) {
+// one_step_at_a_time: 4000 calls of step() instead of run(4000), which does each step's final
+// kick and the next step's kick and drift in one sweep.
+FinalState pour(int threads, bool one_step_at_a_time = false) {
   omp_set_num_threads(threads);
   const pb::Material m = pbtest::paper_material();
   pb::SimulationSettings s;
@@ -324,7 +326,10 @@ FinalState pour(int threads) {
   std::uniform_real_distribution<double> u(-0.3, 0.3);
   for (const auto& p : pb::random_insertion(spec, s.domain, sim.particles(), {floor}))
     sim.add_particle(p.position, p.diameter, 0, Vec3(u(rng), u(rng), u(rng) - 1.0));
-  sim.run(4000);
+  if (one_step_at_a_time)
+    for (int k = 0; k < 4000; ++k) sim.step();
+  else
+    sim.run(4000);
   FinalState f;
   const auto& P = sim.particles();
   f.id = P.id;
@@ -359,6 +364,22 @@ TEST(Threads, OneAndTwoThreadsGiveBitIdenticalPour) {
   EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec3)));
   EXPECT_EQ(0, std::memcmp(a.v.data(), b.v.data(), a.v.size() * sizeof(Vec3)));
   EXPECT_EQ(0, std::memcmp(a.w.data(), b.w.data(), a.w.size() * sizeof(Vec3)));
+}
+
+TEST(Threads, RunGivesTheTrajectoryOfSingleStepsOnOneAndTwoThreads) {
+  // run() fuses the final kick of one step with the kick and drift of the next (and decides the
+  // next rebuild from displacements found in the previous step's force region); step() does not.
+  // Both must do the same operations in the same order, across rebuilds and sorts.
+  for (const int threads : {1, 2}) {
+    const FinalState fused = pour(threads);
+    const FinalState single = pour(threads, true);
+    EXPECT_EQ(fused.rebuilds, single.rebuilds) << threads << " thread(s)";
+    ASSERT_EQ(fused.id, single.id) << threads << " thread(s)";
+    EXPECT_EQ(0, std::memcmp(fused.x.data(), single.x.data(), fused.x.size() * sizeof(Vec3)));
+    EXPECT_EQ(0, std::memcmp(fused.v.data(), single.v.data(), fused.v.size() * sizeof(Vec3)));
+    EXPECT_EQ(0, std::memcmp(fused.w.data(), single.w.data(), fused.w.size() * sizeof(Vec3)));
+  }
+  omp_set_num_threads(2);
 }
 
 TEST(Threads, ATeamSmallerThanPlannedStillCoversEveryParticle) {
