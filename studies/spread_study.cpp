@@ -228,7 +228,7 @@ void run_with_crush(Simulation& sim, std::int64_t steps, const CrushSettings& cr
       c.diameter = 2.0 * P.radius[i];
       c.mass = P.mass[i];
       c.time = sim.time();
-      c.position = P.position[i];
+      c.position = P.position[i];  // already drifted by run() for the next step (v dt, ~nm)
       c.blade_front = blade_front;
       c.wall = deepest_wall(sim, P.position[i], P.radius[i]);
       c.partner_id = partner;

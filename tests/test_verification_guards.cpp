@@ -137,6 +137,58 @@ TEST(BlowUpGuard, FastApproachIsCaughtAtTheStepTheOverlapExceedsTheLimit) {
   }
 }
 
+// run() does each step's final kick and the next step's kick and drift in one sweep, so when the
+// guard stops it, the state already holds the next step's kick and drift. The spreading study
+// then removes the crushed particle and runs on: that must continue exactly as step() by step()
+// does (no second kick and drift, none left out). Gravity on, so every step changes every state.
+// With the default skin every step rebuilds the lists (the particles move 1 um a step); with a
+// 15 um skin none does before the guard: both paths of a step are covered.
+TEST(BlowUpGuard, RunContinuesAfterTheGuardExactlyAsStepDoes) {
+  omp_set_num_threads(1);
+  auto crush_and_go_on = [](bool by_run, double skin) {
+    const double R = 4e-6, dt = 1e-6, g0 = 8.5e-6;  // as above: the guard fires in step 5
+    pb::SimulationSettings s = small_box(dt);
+    s.gravity.initial = Vec3(0, 0, -9.81);
+    s.skin = skin;
+    pb::Simulation sim({pbtest::paper_material()}, {}, s);
+    sim.add_particle(Vec3(R + 0.5 * g0, 0, 0), 2 * R, 0, Vec3(-1, 0, 0));
+    sim.add_particle(Vec3(-R - 0.5 * g0, 0, 0), 2 * R, 0, Vec3(1, 0, 0));
+    sim.add_particle(Vec3(0, 3e-5, 0), 2 * R, 0, Vec3(0.3, -0.2, 0.1), Vec3(1e3, 0, 0));
+    auto advance = [&](int steps) {
+      if (by_run)
+        sim.run(steps);
+      else
+        for (int n = 0; n < steps; ++n) sim.step();
+    };
+    try {
+      advance(10);
+      ADD_FAILURE() << "no BlowUpError";
+    } catch (const pb::BlowUpError& e) {
+      EXPECT_EQ(e.step, 5);
+      pb::Particles& P = sim.particles();  // remove one of the two, as the spreading study does
+      std::size_t i = 0;
+      while (P.id[i] != e.particle_a) ++i;
+      P.position[i].z() = s.domain.max.z() + 1.0;
+      P.velocity[i].setZero();
+      P.angular_velocity[i].setZero();
+      sim.request_rebuild();
+    }
+    advance(10);
+    return sim.particles();
+  };
+  for (const double skin : {0.0, 15e-6}) {  // 0: the default, 0.2 x the smallest diameter
+    const pb::Particles a = crush_and_go_on(true, skin), b = crush_and_go_on(false, skin);
+    ASSERT_EQ(a.id, b.id);  // the partner, thrown far by the deep contact, may have left the box
+    ASSERT_FALSE(a.id.empty());
+    EXPECT_EQ(a.id.back(), 2);  // the bystander
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a.position[i], b.position[i]) << "particle " << a.id[i] << ", skin " << skin;
+      EXPECT_EQ(a.velocity[i], b.velocity[i]) << "particle " << a.id[i] << ", skin " << skin;
+      EXPECT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "particle " << a.id[i];
+    }
+  }
+}
+
 TEST(BlowUpGuard, WallOverlapReportsTheParticleAndNoPartner) {
   omp_set_num_threads(1);
   pb::Wall floor;
