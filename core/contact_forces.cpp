@@ -129,6 +129,10 @@ struct ForceViews {
   double* pair_busy;
   double* gather_busy;
   RangeReactions* reactions;  // one buffer per range
+  // Per particle: 1 if pass 1 stored a reaction for it (a touching pair whose lower particle is
+  // in a lower range), set by pass 1 and cleared by the gather that adds them; all 0 between
+  // steps. The gather skips the search of the others' reverse pairs.
+  std::uint8_t* stored_for;
 };
 
 namespace {
@@ -202,6 +206,7 @@ void pair_pass(const ForceViews& f, std::size_t begin, std::size_t end,
         torque[j] += torque_on_j;
       } else {
         store_reaction(stored, reaction_slot[p], force_on_i, torque_on_j);
+        f.stored_for[j] = 1;
       }
       worst.offer(batch.overlap[c], std::min(batch.radius_i[c], batch.radius_j[c]), i, j, f.id);
     }
@@ -329,9 +334,13 @@ void gather_pass(const ForceViews& f, std::size_t begin, std::size_t end, WorstO
   int range = 0;  // pass-1 range of particle i
   for (std::size_t i = begin; i < end; ++i) {
     while (i >= f.pair_bounds[range + 1]) ++range;
-    if (range == 0 && f.wall_begin[i] == f.wall_begin[i + 1]) continue;  // nothing to add here
+    const bool stored = f.stored_for[i] != 0;
+    if (!stored && f.wall_begin[i] == f.wall_begin[i + 1]) continue;  // nothing to add here
     Vec3 force = f.force[i], torque = f.torque[i];
-    if (range > 0) add_reactions_from_lower_ranges(f, i, range, force, torque);
+    if (stored) {
+      add_reactions_from_lower_ranges(f, i, range, force, torque);
+      f.stored_for[i] = 0;  // clean for the next step
+    }
     for (std::uint32_t e = f.wall_begin[i]; e < f.wall_begin[i + 1]; ++e) {
       const std::uint16_t k = f.wall_id[e];
       const WallProximity prox = wall_proximity(walls[k], f.wall_offsets[k], f.x[i]);
@@ -479,6 +488,8 @@ ForceViews Simulation::plan_forces(bool update_history, double final_kick, int t
   f.pair_busy = pair_busy_now_.data();
   f.gather_busy = gather_busy_now_.data();
   f.reactions = reactions_now_.data();
+  if (stored_for_.size() != n) stored_for_.assign(n, 0);
+  f.stored_for = stored_for_.data();
   return f;
 }
 

@@ -150,6 +150,7 @@ class Simulation {
   // of this step, and of the next step when the force region did it (next_max_disp2_).
   std::vector<double> thread_max_disp2_, next_max_disp2_;
   std::vector<RangeReactions> reactions_now_;  // per pass-1 range; capacity kept across steps
+  std::vector<std::uint8_t> stored_for_;       // ForceViews::stored_for
   double time_ = 0.0;
   std::int64_t step_ = 0;
   bool needs_rebuild_ = true;
