@@ -283,6 +283,18 @@ struct DriftMaxima {
   m.spin_bits = std::max(m.spin_bits, bits_of(spin.z()) & magnitude_mask);
 }
 
+// Gravity and the second half kick of velocity Verlet for one particle whose force and torque
+// hold everything else: the one body of both loops below.
+[[gnu::always_inline]] inline void add_gravity_and_kick_one(Vec3& force, const Vec3& torque,
+                                                            Vec3& velocity, Vec3& spin,
+                                                            double mass, double inverse_mass,
+                                                            double inverse_inertia,
+                                                            const Vec3& gravity, double final_kick) {
+  force += mass * gravity;
+  velocity += final_kick * inverse_mass * force;
+  spin += final_kick * inverse_inertia * torque;
+}
+
 // Gravity and the second half kick of velocity Verlet (final_kick > 0) for particles
 // [begin, end), whose forces and torques hold everything else: one branch-free loop over restrict
 // parameters, which GCC vectorises (out of line: inlined, the restrict qualifiers are lost).
@@ -293,11 +305,9 @@ void add_gravity_and_kick(Vec3* __restrict force, const Vec3* __restrict torque,
                           const double* __restrict inverse_inertia, const Vec3 gravity,
                           double final_kick, std::size_t begin, std::size_t end) {
   if (final_kick > 0.0) {
-    for (std::size_t i = begin; i < end; ++i) {
-      force[i] += mass[i] * gravity;
-      velocity[i] += final_kick * inverse_mass[i] * force[i];
-      spin[i] += final_kick * inverse_inertia[i] * torque[i];
-    }
+    for (std::size_t i = begin; i < end; ++i)
+      add_gravity_and_kick_one(force[i], torque[i], velocity[i], spin[i], mass[i], inverse_mass[i],
+                               inverse_inertia[i], gravity, final_kick);
   } else {
     for (std::size_t i = begin; i < end; ++i) force[i] += mass[i] * gravity;
   }
@@ -317,9 +327,8 @@ double add_gravity_kick_and_drift(Vec3* __restrict force, const Vec3* __restrict
                                   std::size_t end) {
   DriftMaxima m;
   for (std::size_t i = begin; i < end; ++i) {
-    force[i] += mass[i] * gravity;
-    velocity[i] += final_kick * inverse_mass[i] * force[i];
-    spin[i] += final_kick * inverse_inertia[i] * torque[i];
+    add_gravity_and_kick_one(force[i], torque[i], velocity[i], spin[i], mass[i], inverse_mass[i],
+                             inverse_inertia[i], gravity, final_kick);
     kick_and_drift_one(velocity[i], position[i], spin[i], force[i], torque[i], inverse_mass[i],
                        inverse_inertia[i], position_at_build[i], next_dt, m);
   }
@@ -503,13 +512,12 @@ void Simulation::finish_forces(double start, double ratio, std::int64_t a, std::
   // The next step's kick and drift, if done after the gather, count as integration: each
   // range's share leaves its gather time, and the least of them (time every thread spent on
   // it) leaves the force time.
-  double drift_s = std::numeric_limits<double>::infinity();
   for (std::size_t t = 0; t < pair_busy_now_.size(); ++t) {
     profile_.pair_pass_s[t] += pair_busy_now_[t];
     profile_.gather_pass_s[t] += gather_busy_now_[t] - drift_busy_now_[t];
-    drift_s = std::min(drift_s, drift_busy_now_[t]);
   }
-  if (pair_busy_now_.empty()) drift_s = 0.0;
+  const double drift_s =
+      drift_busy_now_.empty() ? 0.0 : *std::ranges::min_element(drift_busy_now_);
   profile_.integrate_s += drift_s;
   profile_.force_s += omp_get_wtime() - start - drift_s;
   check_overlap_guard(ratio, a, b);
