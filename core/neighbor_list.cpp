@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace pb {
 
@@ -99,14 +100,49 @@ std::vector<int> neighbour_offsets_for(const CellGrid& g, const Domain& d, int c
   return scratch;
 }
 
-// The threads' pieces of a list, in thread order (so the list does not depend on the count).
-template <class T>
-void concatenate(const std::vector<std::vector<T>>& pieces, std::vector<T>& out) {
+// Contiguous chunks of particles for the threads to take as they come free: the two cores of a
+// VM need not run at the same speed, and an even split waits for the slower. The lists are the
+// chunks' pieces in chunk order, so they depend neither on the chunking nor on the thread count.
+struct Chunks {
+  std::size_t n, size, count;
+  std::size_t begin(std::size_t c) const { return c * size; }
+  std::size_t end(std::size_t c) const { return std::min(n, (c + 1) * size); }
+};
+
+Chunks chunks_for(std::size_t n, int threads) {
+  // About 16 chunks per thread (a few percent of imbalance at most), none under 64 particles.
+  const std::size_t size = threads > 1 ? std::max<std::size_t>(64, n / (16 * threads)) : std::max<std::size_t>(1, n);
+  return {n, size, (n + size - 1) / size};
+}
+
+// One list's pieces, in chunk order.
+template <class Piece, class T>
+void concatenate(const std::vector<Piece>& pieces, std::vector<T> Piece::*list, std::vector<T>& out) {
   std::size_t size = 0;
-  for (const auto& piece : pieces) size += piece.size();
+  for (const Piece& piece : pieces) size += (piece.*list).size();
   out.clear();
   out.reserve(size);
-  for (const auto& piece : pieces) out.insert(out.end(), piece.begin(), piece.end());
+  for (const Piece& piece : pieces) out.insert(out.end(), (piece.*list).begin(), (piece.*list).end());
+}
+
+struct PairPiece {
+  std::vector<std::uint32_t> partner;
+  std::vector<Vec3> spring;
+  std::vector<std::uint8_t> touching, image;
+};
+
+struct WallPiece {
+  std::vector<std::uint16_t> id;
+  std::vector<Vec3> spring;
+  std::vector<std::uint8_t> touching;
+};
+
+// The first slot of cell items [begin, end) holding a particle above i: a cell's items rise with
+// the index, so the pairs (i, j > i) never read the positions of the particles below i.
+inline std::uint32_t first_above(const std::uint32_t* items, std::uint32_t begin,
+                                 std::uint32_t end, std::size_t i) {
+  while (end > begin && items[end - 1] > i) --end;
+  return end;
 }
 
 struct OldContact {
@@ -141,6 +177,157 @@ void collect_old_pairs(const ContactLists& old, const std::vector<std::int64_t>&
   });
 }
 
+// The tangential springs of the old lists' touching contacts, looked up by new pair (i, j > i).
+// When every particle kept its slot (most rebuilds: no spatial sort, nothing removed), the old
+// lists are already grouped by the new lower index and are read where they are; otherwise their
+// touching contacts are regrouped first.
+class OldSprings {
+ public:
+  OldSprings(const ContactLists& old, const std::vector<std::int64_t>& old_to_new, std::size_t n_new)
+      : old_(old), in_place_(kept_slots(old, old_to_new, n_new)) {
+    if (!in_place_) collect_old_pairs(old, old_to_new, n_new, begin_, entries_);
+  }
+
+  // The spring of pair (i, j) seen from i, if it was touching; nullopt otherwise.
+  std::optional<Vec3> find(std::size_t i, std::uint32_t j) const {
+    if (in_place_) {
+      for (std::uint32_t p = old_.pair_begin[i]; p < old_.pair_begin[i + 1]; ++p)
+        if (old_.pair_partner[p] == j)
+          return old_.pair_touching[p] ? std::optional<Vec3>(old_.pair_spring[p]) : std::nullopt;
+      return std::nullopt;
+    }
+    for (std::uint32_t e = begin_[i]; e < begin_[i + 1]; ++e)
+      if (entries_[e].partner == j) return Vec3(entries_[e].sign * entries_[e].spring);
+    return std::nullopt;
+  }
+
+ private:
+  static bool kept_slots(const ContactLists& old, const std::vector<std::int64_t>& old_to_new,
+                         std::size_t n_new) {
+    if (old.pair_begin.size() != n_new + 1 || old_to_new.size() != n_new) return false;
+    for (std::size_t a = 0; a < n_new; ++a)
+      if (old_to_new[a] != static_cast<std::int64_t>(a)) return false;
+    return true;
+  }
+
+  const ContactLists& old_;
+  bool in_place_;
+  std::vector<std::uint32_t> begin_;
+  std::vector<OldContact> entries_;
+};
+
+// Particles binned into cells (counting sort: index order inside a cell).
+struct CellBins {
+  std::vector<int> cell_of;                     // per particle
+  std::vector<std::uint32_t> begin, items;      // items of cell c: [begin[c], begin[c + 1])
+};
+
+CellBins bin_particles(const Particles& P, const CellGrid& grid) {
+  const std::size_t n = P.size();
+  const int n_cells = grid.count();
+  CellBins bins{std::vector<int>(n), std::vector<std::uint32_t>(n_cells + 1, 0), std::vector<std::uint32_t>(n)};
+  for (std::size_t i = 0; i < n; ++i) {
+    bins.cell_of[i] = grid.cell_of(P.position[i]);
+    ++bins.begin[bins.cell_of[i] + 1];
+  }
+  for (int c = 0; c < n_cells; ++c) bins.begin[c + 1] += bins.begin[c];
+  std::vector<std::uint32_t> fill(bins.begin.begin(), bins.begin.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) bins.items[fill[bins.cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  return bins;
+}
+
+// The pairs (i, j > i) within the cutoff plus skin of chunk `chunk`, each with its periodic
+// image, its spring and whether it touched (carried from the old lists); counts in pair_begin[i + 1].
+void find_chunk_pairs(const Particles& P, const Domain& domain, const CellGrid& grid,
+                      const CellBins& bins, double skin, const OldSprings& old_springs,
+                      const Chunks& chunks, std::size_t chunk, PairPiece& piece,
+                      std::vector<std::uint32_t>& pair_begin) {
+  const auto image_shift = domain.image_shifts();
+  std::vector<int> neighbour_cells;
+  std::vector<std::pair<std::uint32_t, std::uint8_t>> found;  // partner, image
+  int cell_of_neighbours = -1;  // particles are sorted by cell: consecutive ones share it
+  const Vec3* position = P.position.data();
+  const double* radius = P.radius.data();
+  const std::uint32_t* items = bins.items.data();
+  for (std::size_t i = chunks.begin(chunk); i < chunks.end(chunk); ++i) {
+    found.clear();
+    const Vec3 x_i = position[i];
+    const double r_i = radius[i];
+    if (bins.cell_of[i] != cell_of_neighbours) {
+      neighbour_offsets_for(grid, domain, bins.cell_of[i], neighbour_cells);
+      cell_of_neighbours = bins.cell_of[i];
+    }
+    for (int c : neighbour_cells) {
+      // Read once: the pushes below could, as far as the compiler knows, change them.
+      const std::uint32_t stop = bins.begin[c + 1];
+      for (std::uint32_t k = first_above(items, bins.begin[c], stop, i); k < stop; ++k) {
+        const std::uint32_t j = items[k];
+        const Vec3 d_raw = x_i - position[j];
+        const std::uint8_t image = domain.image_code(d_raw);
+        const Vec3 d = d_raw + image_shift[image];  // the minimum image
+        const double cut = r_i + radius[j] + skin;
+        if (d.squaredNorm() < cut * cut) found.push_back({j, image});
+      }
+    }
+    std::sort(found.begin(), found.end());
+    pair_begin[i + 1] = static_cast<std::uint32_t>(found.size());
+    for (const auto& [j, image] : found) {
+      const std::optional<Vec3> spring = old_springs.find(i, j);
+      piece.partner.push_back(j);
+      piece.spring.push_back(spring.value_or(Vec3::Zero()));
+      piece.touching.push_back(spring.has_value());
+      piece.image.push_back(image);
+    }
+  }
+}
+
+// Reverse incidence: the pairs where each particle is the partner, in increasing pair index.
+void build_reverse_incidence(ContactLists& out, std::size_t n) {
+  const std::size_t n_pairs = out.pair_partner.size();
+  out.reverse_begin.assign(n + 1, 0);
+  for (std::size_t p = 0; p < n_pairs; ++p) ++out.reverse_begin[out.pair_partner[p] + 1];
+  for (std::size_t i = 0; i < n; ++i) out.reverse_begin[i + 1] += out.reverse_begin[i];
+  out.reverse_pair.resize(n_pairs);
+  std::vector<std::uint32_t> fill(out.reverse_begin.begin(), out.reverse_begin.end() - 1);
+  for (std::size_t p = 0; p < n_pairs; ++p)
+    out.reverse_pair[fill[out.pair_partner[p]]++] = static_cast<std::uint32_t>(p);
+}
+
+// The wall candidates of chunk `chunk`, with the history of touching wall contacts carried over
+// (new_to_old: each particle's old slot, -1 if new); counts in wall_begin[i + 1].
+void find_chunk_wall_candidates(const Particles& P, const std::vector<Wall>& walls,
+                                const std::vector<Vec3>& wall_offsets, double skin,
+                                const ContactLists& old, const std::vector<std::int64_t>& new_to_old,
+                                const Chunks& chunks, std::size_t chunk, WallPiece& piece,
+                                std::vector<std::uint32_t>& wall_begin) {
+  for (std::size_t i = chunks.begin(chunk); i < chunks.end(chunk); ++i) {
+    std::uint32_t count = 0;
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      const WallProximity prox = wall_proximity(walls[w], wall_offsets[w], P.position[i]);
+      if (!(prox.distance < P.radius[i] + skin)) continue;
+      Vec3 spring = Vec3::Zero();
+      std::uint8_t was_touching = 0;
+      const std::int64_t a = new_to_old[i];
+      if (a >= 0 && !old.wall_begin.empty())
+        for (std::uint32_t e = old.wall_begin[a]; e < old.wall_begin[a + 1]; ++e)
+          if (old.wall_id[e] == w && old.wall_touching[e]) {
+            spring = old.wall_spring[e];
+            was_touching = 1;
+            break;
+          }
+      piece.id.push_back(static_cast<std::uint16_t>(w));
+      piece.spring.push_back(spring);
+      piece.touching.push_back(was_touching);
+      ++count;
+    }
+    wall_begin[i + 1] = count;
+  }
+}
+
+void prefix_sum(std::vector<std::uint32_t>& begin) {
+  for (std::size_t i = 0; i + 1 < begin.size(); ++i) begin[i + 1] += begin[i];
+}
+
 }  // namespace
 
 void build_contact_lists(const Particles& P, const Domain& domain, const CellGrid& grid,
@@ -149,136 +336,37 @@ void build_contact_lists(const Particles& P, const Domain& domain, const CellGri
                          const std::vector<std::int64_t>& old_to_new, ContactLists& out,
                          int threads) {
   const std::size_t n = P.size();
-  // Bin particles into cells (counting sort keeps index order inside a cell).
-  const int n_cells = grid.count();
-  std::vector<int> cell_of(n);
-  std::vector<std::uint32_t> cell_begin(n_cells + 1, 0), cell_items(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    cell_of[i] = grid.cell_of(P.position[i]);
-    ++cell_begin[cell_of[i] + 1];
-  }
-  for (int c = 0; c < n_cells; ++c) cell_begin[c + 1] += cell_begin[c];
-  {
-    std::vector<std::uint32_t> fill(cell_begin.begin(), cell_begin.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
-  }
+  const CellBins bins = bin_particles(P, grid);
+  const OldSprings old_springs(old, old_to_new, n);
+  const Chunks chunks = chunks_for(n, threads);
 
-  std::vector<std::uint32_t> old_begin;
-  std::vector<OldContact> old_entries;
-  collect_old_pairs(old, old_to_new, n, old_begin, old_entries);
-
-  // Each thread builds the pairs of a contiguous range of first particles; the concatenation
-  // is independent of the thread count.
-  std::vector<std::vector<std::uint32_t>> partners(threads);
-  std::vector<std::vector<Vec3>> springs(threads);
-  std::vector<std::vector<std::uint8_t>> touching(threads), images(threads);
-  const auto image_shift = domain.image_shifts();
+  std::vector<PairPiece> pair_pieces(chunks.count);
   out.pair_begin.assign(n + 1, 0);
-#pragma omp parallel num_threads(threads)
-  {
-    // Split by the team the runtime gave, which may be smaller than asked.
-    const int t = omp_get_thread_num(), team = omp_get_num_threads();
-    const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
-    std::vector<int> neighbour_cells;
-    std::vector<std::pair<std::uint32_t, std::uint8_t>> found;  // partner, image
-    auto& my_partners = partners[t];
-    auto& my_springs = springs[t];
-    auto& my_touching = touching[t];
-    int cell_of_neighbours = -1;  // particles are sorted by cell: consecutive ones share it
-    for (std::size_t i = lo; i < hi; ++i) {
-      found.clear();
-      if (cell_of[i] != cell_of_neighbours) {
-        neighbour_offsets_for(grid, domain, cell_of[i], neighbour_cells);
-        cell_of_neighbours = cell_of[i];
-      }
-      for (int c : neighbour_cells)
-        for (std::uint32_t k = cell_begin[c]; k < cell_begin[c + 1]; ++k) {
-          const std::uint32_t j = cell_items[k];
-          if (j <= i) continue;
-          const Vec3 d_raw = P.position[i] - P.position[j];
-          const std::uint8_t image = domain.image_code(d_raw);
-          const Vec3 d = d_raw + image_shift[image];  // the minimum image
-          const double cut = P.radius[i] + P.radius[j] + skin;
-          if (d.squaredNorm() < cut * cut) found.push_back({j, image});
-        }
-      std::sort(found.begin(), found.end());
-      out.pair_begin[i + 1] = static_cast<std::uint32_t>(found.size());
-      for (const auto& [j, image] : found) {
-        Vec3 spring = Vec3::Zero();
-        std::uint8_t was_touching = 0;
-        for (std::uint32_t e = old_begin[i]; e < old_begin[i + 1]; ++e)
-          if (old_entries[e].partner == j) {
-            spring = old_entries[e].sign * old_entries[e].spring;
-            was_touching = 1;
-            break;
-          }
-        my_partners.push_back(j);
-        my_springs.push_back(spring);
-        my_touching.push_back(was_touching);
-        images[t].push_back(image);
-      }
-    }
-  }
-  for (std::size_t i = 0; i < n; ++i) out.pair_begin[i + 1] += out.pair_begin[i];
-  const std::size_t n_pairs = out.pair_begin[n];
-  concatenate(partners, out.pair_partner);
-  concatenate(springs, out.pair_spring);
-  concatenate(touching, out.pair_touching);
-  concatenate(images, out.pair_image);
-  out.pair_reaction_slot.assign(n_pairs, ContactLists::no_reaction);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (std::size_t chunk = 0; chunk < chunks.count; ++chunk)
+    find_chunk_pairs(P, domain, grid, bins, skin, old_springs, chunks, chunk, pair_pieces[chunk],
+                     out.pair_begin);
+  prefix_sum(out.pair_begin);
+  concatenate(pair_pieces, &PairPiece::partner, out.pair_partner);
+  concatenate(pair_pieces, &PairPiece::spring, out.pair_spring);
+  concatenate(pair_pieces, &PairPiece::touching, out.pair_touching);
+  concatenate(pair_pieces, &PairPiece::image, out.pair_image);
+  out.pair_reaction_slot.assign(out.pair_partner.size(), ContactLists::no_reaction);
+  build_reverse_incidence(out, n);
 
-  // Reverse incidence: pairs where each particle is the partner, in increasing pair index.
-  out.reverse_begin.assign(n + 1, 0);
-  for (std::size_t p = 0; p < n_pairs; ++p) ++out.reverse_begin[out.pair_partner[p] + 1];
-  for (std::size_t i = 0; i < n; ++i) out.reverse_begin[i + 1] += out.reverse_begin[i];
-  out.reverse_pair.resize(n_pairs);
-  {
-    std::vector<std::uint32_t> fill(out.reverse_begin.begin(), out.reverse_begin.end() - 1);
-    for (std::size_t p = 0; p < n_pairs; ++p)
-      out.reverse_pair[fill[out.pair_partner[p]]++] = static_cast<std::uint32_t>(p);
-  }
-
-  // Wall candidates, with the history of touching wall contacts carried over.
   std::vector<std::int64_t> new_to_old(n, -1);
   for (std::size_t a = 0; a < old_to_new.size(); ++a)
     if (old_to_new[a] >= 0) new_to_old[old_to_new[a]] = static_cast<std::int64_t>(a);
-  // Each thread finds the candidates of a contiguous range of particles, as for the pairs.
-  std::vector<std::vector<std::uint16_t>> wall_ids(threads);
-  std::vector<std::vector<Vec3>> wall_springs(threads);
-  std::vector<std::vector<std::uint8_t>> wall_touching(threads);
+  std::vector<WallPiece> wall_pieces(chunks.count);
   out.wall_begin.assign(n + 1, 0);
-#pragma omp parallel num_threads(threads)
-  {
-    // Split by the team the runtime gave, which may be smaller than asked.
-    const int t = omp_get_thread_num(), team = omp_get_num_threads();
-    const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
-    for (std::size_t i = lo; i < hi; ++i) {
-      std::uint32_t count = 0;
-      for (std::size_t w = 0; w < walls.size(); ++w) {
-        const WallProximity prox = wall_proximity(walls[w], wall_offsets[w], P.position[i]);
-        if (!(prox.distance < P.radius[i] + skin)) continue;
-        Vec3 spring = Vec3::Zero();
-        std::uint8_t was_touching = 0;
-        const std::int64_t a = new_to_old[i];
-        if (a >= 0 && !old.wall_begin.empty())
-          for (std::uint32_t e = old.wall_begin[a]; e < old.wall_begin[a + 1]; ++e)
-            if (old.wall_id[e] == w && old.wall_touching[e]) {
-              spring = old.wall_spring[e];
-              was_touching = 1;
-              break;
-            }
-        wall_ids[t].push_back(static_cast<std::uint16_t>(w));
-        wall_springs[t].push_back(spring);
-        wall_touching[t].push_back(was_touching);
-        ++count;
-      }
-      out.wall_begin[i + 1] = count;
-    }
-  }
-  for (std::size_t i = 0; i < n; ++i) out.wall_begin[i + 1] += out.wall_begin[i];
-  concatenate(wall_ids, out.wall_id);
-  concatenate(wall_springs, out.wall_spring);
-  concatenate(wall_touching, out.wall_touching);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (std::size_t chunk = 0; chunk < chunks.count; ++chunk)
+    find_chunk_wall_candidates(P, walls, wall_offsets, skin, old, new_to_old, chunks, chunk,
+                               wall_pieces[chunk], out.wall_begin);
+  prefix_sum(out.wall_begin);
+  concatenate(wall_pieces, &WallPiece::id, out.wall_id);
+  concatenate(wall_pieces, &WallPiece::spring, out.wall_spring);
+  concatenate(wall_pieces, &WallPiece::touching, out.wall_touching);
 }
 
 }  // namespace pb
