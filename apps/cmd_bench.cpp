@@ -4,6 +4,8 @@
 // (a) the settled bed at rest and (b) the blade moving at 100 mm/s, for each thread count.
 // --replicas K lays K copies of the settled bed side by side along the periodic width (a bed K
 // times as wide, with the same packing and contacts), to time and size large beds.
+// --per-cpu also times one thread pinned to each CPU, and states each thread count's rate against
+// the sum of those cores' own rates (on a shared VM the cores can differ; bench_cpus.hpp).
 // Each run ends with a fingerprint of the final state: equal fingerprints mean bit-identical
 // trajectories (across thread counts, or before and after a change to the engine).
 #include <omp.h>
@@ -17,6 +19,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "apps/bench_cpus.hpp"
 #include "apps/commands.hpp"
 #include "core/fnv1a.hpp"
 #include "core/simulation.hpp"
@@ -40,6 +43,7 @@ struct BenchOptions {
   int replicas = 1;
   std::string json_path = "results/bench.json";
   std::string cache_dir;
+  bool per_cpu = false;
 };
 
 struct SavedState {
@@ -221,6 +225,86 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
+// The repeats of one case on one thread count: the runs' wall times and rates, the last run.
+struct CaseRuns {
+  std::vector<double> walls, speeds;
+  Timing last;
+  double median_speed() const { return median(speeds); }
+};
+
+CaseRuns measure(const BenchOptions& o, const studies::SpreadingLayout& layout, const SavedState& state,
+                 bool blade, int threads) {
+  CaseRuns runs;
+  for (int r = 0; r < o.repeats; ++r) {
+    runs.last = time_case(o, layout, state, blade, threads);
+    runs.walls.push_back(runs.last.wall_s);
+    runs.speeds.push_back(runs.last.particle_steps_per_s);
+  }
+  return runs;
+}
+
+// One line of the table and its JSON entry; `cpu` >= 0 for a run pinned to that CPU.
+nlohmann::json report_case(const BenchOptions& o, const char* name, int threads, int cpu, const CaseRuns& runs) {
+  const Timing& last = runs.last;
+  const std::string label = cpu >= 0 ? "1@cpu" + std::to_string(cpu) : std::to_string(threads);
+  std::printf("%-12s %8s %9zu %8ld %10.3f %16.4g %10.2f %8.0f %16s\n", name, label.c_str(), last.particles,
+              static_cast<long>(o.steps), median(runs.walls), runs.median_speed(), last.contacts_per_particle,
+              last.bytes_per_particle, last.fingerprint.c_str());
+  const StepProfile& prof = last.profile;
+  std::printf("  last run: integrate %.1f %%, rebuild %.1f %% (%ld rebuilds), forces %.1f %%; "
+              "slowest thread / mean: pairs %.3f, gather %.3f\n",
+              100.0 * prof.share(prof.integrate_s), 100.0 * prof.share(prof.rebuild_s),
+              static_cast<long>(last.rebuilds), 100.0 * prof.share(prof.force_s),
+              StepProfile::imbalance(prof.pair_pass_s), StepProfile::imbalance(prof.gather_pass_s));
+  nlohmann::json entry = {{"case", name},
+                          {"threads", threads},
+                          {"particles", last.particles},
+                          {"steps", o.steps},
+                          {"timestep_s", o.timestep},
+                          {"repeats", o.repeats},
+                          {"wall_s_runs", runs.walls},
+                          {"wall_s", median(runs.walls)},
+                          {"particle_steps_per_s_runs", runs.speeds},
+                          {"particle_steps_per_s", runs.median_speed()},
+                          {"contacts_per_particle", last.contacts_per_particle},
+                          {"bytes_per_particle", last.bytes_per_particle},
+                          {"final_state_fingerprint", last.fingerprint},
+                          {"rebuilds", last.rebuilds},
+                          {"profile_of_last_run", profile_json(last.profile)}};
+  if (cpu >= 0) entry["pinned_cpu"] = cpu;
+  return entry;
+}
+
+// --per-cpu: one thread pinned to each CPU in turn, then every multi-thread rate of the case
+// against those cores' own rates (bench_cpus.hpp).
+void report_core_scaling(const BenchOptions& o, const studies::SpreadingLayout& layout,
+                         const SavedState& state, bool blade, const char* name,
+                         nlohmann::json& cases, const std::vector<std::size_t>& entries_of_case) {
+  std::vector<double> cpu_rates;
+  for (int cpu : allowed_cpus()) {
+    CaseRuns runs;
+    {
+      const PinnedToCpu pin(cpu);
+      runs = measure(o, layout, state, blade, 1);
+    }
+    cpu_rates.push_back(runs.median_speed());
+    cases.push_back(report_case(o, name, 1, cpu, runs));
+  }
+  for (std::size_t k : entries_of_case) {
+    nlohmann::json& entry = cases[k];
+    const int threads = entry["threads"].get<int>();
+    if (threads < 2) continue;
+    const CoreScaling s = core_scaling(entry["particle_steps_per_s"].get<double>(), threads, cpu_rates);
+    std::printf("  %s, %d threads: %.2fx the fastest single CPU; its %d fastest CPUs alone sum to "
+                "%.2fx; efficiency %.2f\n",
+                name, threads, s.over_fastest_cpu, std::min<int>(threads, cpu_rates.size()), s.bound,
+                s.efficiency);
+    entry["core_scaling"] = {{"over_fastest_single_cpu", s.over_fastest_cpu},
+                             {"bound_by_single_cpu_rates", s.bound},
+                             {"efficiency", s.efficiency}};
+  }
+}
+
 void run_bench(BenchOptions o) {
   if (o.cache_dir.empty()) o.cache_dir = (fs::canonical("/proc/self/exe").parent_path() / "bench-cache").string();
   const SavedState state = settled_bed(o, studies::build_spreading_layout(studies::SpreadingGeometry{}, 0));
@@ -231,40 +315,13 @@ void run_bench(BenchOptions o) {
   std::printf("%-12s %8s %9s %8s %10s %16s %10s %8s %16s\n", "case", "threads", "particles", "steps",
               "wall_s", "particle_steps/s", "contacts/p", "bytes/p", "final state");
   for (bool blade : {false, true}) {
+    const char* name = blade ? "blade_100mm" : "bed_at_rest";
+    std::vector<std::size_t> entries_of_case;
     for (int threads : o.threads) {
-      std::vector<double> walls, speeds;
-      Timing last;
-      for (int r = 0; r < o.repeats; ++r) {
-        last = time_case(o, layout, state, blade, threads);
-        walls.push_back(last.wall_s);
-        speeds.push_back(last.particle_steps_per_s);
-      }
-      const char* name = blade ? "blade_100mm" : "bed_at_rest";
-      std::printf("%-12s %8d %9zu %8ld %10.3f %16.4g %10.2f %8.0f %16s\n", name, threads, last.particles,
-                  static_cast<long>(o.steps), median(walls), median(speeds), last.contacts_per_particle,
-                  last.bytes_per_particle, last.fingerprint.c_str());
-      const StepProfile& prof = last.profile;
-      std::printf("  last run: integrate %.1f %%, rebuild %.1f %% (%ld rebuilds), forces %.1f %%; "
-                  "slowest thread / mean: pairs %.3f, gather %.3f\n",
-                  100.0 * prof.share(prof.integrate_s), 100.0 * prof.share(prof.rebuild_s),
-                  static_cast<long>(last.rebuilds), 100.0 * prof.share(prof.force_s),
-                  StepProfile::imbalance(prof.pair_pass_s), StepProfile::imbalance(prof.gather_pass_s));
-      cases.push_back({{"case", name},
-                       {"threads", threads},
-                       {"particles", last.particles},
-                       {"steps", o.steps},
-                       {"timestep_s", o.timestep},
-                       {"repeats", o.repeats},
-                       {"wall_s_runs", walls},
-                       {"wall_s", median(walls)},
-                       {"particle_steps_per_s_runs", speeds},
-                       {"particle_steps_per_s", median(speeds)},
-                       {"contacts_per_particle", last.contacts_per_particle},
-                       {"bytes_per_particle", last.bytes_per_particle},
-                       {"final_state_fingerprint", last.fingerprint},
-                       {"rebuilds", last.rebuilds},
-                       {"profile_of_last_run", profile_json(last.profile)}});
+      entries_of_case.push_back(cases.size());
+      cases.push_back(report_case(o, name, threads, -1, measure(o, layout, state, blade, threads)));
     }
+    if (o.per_cpu) report_core_scaling(o, layout, state, blade, name, cases, entries_of_case);
   }
   nlohmann::json doc = {{"benchmark", "paper spreading bed (Table 1)"},
                         {"blade_speed_m_s", o.blade_speed},
@@ -303,6 +360,9 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--json", opts->json_path, "Where to write the JSON results")->capture_default_str();
+  cmd->add_flag("--per-cpu", opts->per_cpu,
+                "Also time one thread pinned to each CPU, and judge the thread counts against the "
+                "sum of those cores' own rates (shared VMs can have unequal cores)");
   cmd->add_option("--cache", opts->cache_dir, "Folder for the cached settled bed (default: beside the executable)");
   cmd->callback([opts] { run_bench(*opts); });
 }

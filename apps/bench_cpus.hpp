@@ -1,0 +1,38 @@
+#pragma once
+// powderbed bench --per-cpu: the machine's own cores as the yardstick of thread scaling. The vCPUs
+// of a shared VM need not be equal (a busy hyperthread sibling on the host takes part of a core's
+// issue width), so "N threads over 1 thread" can be capped below N by the hardware. Timing one
+// thread pinned to each CPU gives each core's own rate; N threads cannot beat the sum of the N
+// fastest.
+#include <vector>
+
+#include <sched.h>
+
+namespace pb::app {
+
+// The CPUs this process may run on (its affinity mask), in increasing order.
+std::vector<int> allowed_cpus();
+
+// Pins the calling thread to one CPU while alive; restores the thread's previous mask after.
+// Throws std::runtime_error if the CPU cannot be used.
+class PinnedToCpu {
+ public:
+  explicit PinnedToCpu(int cpu);
+  ~PinnedToCpu();
+  PinnedToCpu(const PinnedToCpu&) = delete;
+  PinnedToCpu& operator=(const PinnedToCpu&) = delete;
+
+ private:
+  cpu_set_t previous_;
+};
+
+// A rate of `threads` threads measured against single-thread rates pinned to each CPU.
+struct CoreScaling {
+  double over_fastest_cpu = 0.0;  // rate / the fastest single CPU's rate
+  double bound = 0.0;             // the sum of the `threads` fastest CPUs' rates / the fastest
+  double efficiency = 0.0;        // rate / that sum: 1 is all the cores can give
+};
+// Zeros if there are no single-CPU rates or `threads` < 1.
+CoreScaling core_scaling(double rate, int threads, std::vector<double> single_cpu_rates);
+
+}  // namespace pb::app
