@@ -1,11 +1,14 @@
 #include "apps/bench_cpus.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstring>
 #include <functional>
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 namespace pb::app {
 
@@ -31,6 +34,42 @@ PinnedToCpu::PinnedToCpu(int cpu) {
 }
 
 PinnedToCpu::~PinnedToCpu() { sched_setaffinity(0, sizeof previous_, &previous_); }
+
+double round_trip_ns(int cpu_a, int cpu_b) {
+  const std::vector<int> cpus = allowed_cpus();
+  for (int cpu : {cpu_a, cpu_b})
+    if (std::find(cpus.begin(), cpus.end(), cpu) == cpus.end())
+      throw std::invalid_argument("CPU " + std::to_string(cpu) + " is not in this process's mask");
+  if (cpu_a == cpu_b) throw std::invalid_argument("a round trip needs two different CPUs");
+  constexpr long trips = 20000;
+  constexpr int blocks = 5;
+  alignas(64) std::atomic<long> flag{0};
+  std::vector<double> ns;
+  // The partner answers each odd value with the next even one.
+  std::thread partner([&] {
+    const PinnedToCpu pin(cpu_b);
+    for (long k = 0; k < trips * blocks; ++k) {
+      while (flag.load(std::memory_order_acquire) != 2 * k + 1) {
+      }
+      flag.store(2 * k + 2, std::memory_order_release);
+    }
+  });
+  {
+    const PinnedToCpu pin(cpu_a);
+    for (int block = 0; block < blocks; ++block) {
+      const auto start = std::chrono::steady_clock::now();
+      for (long k = block * trips; k < (block + 1) * trips; ++k) {
+        flag.store(2 * k + 1, std::memory_order_release);
+        while (flag.load(std::memory_order_acquire) != 2 * k + 2) {
+        }
+      }
+      ns.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count() / trips);
+    }
+  }
+  partner.join();
+  std::sort(ns.begin(), ns.end());
+  return ns[blocks / 2];
+}
 
 CoreScaling core_scaling(double rate, int threads, std::vector<double> single_cpu_rates) {
   if (single_cpu_rates.empty() || threads < 1) return {};

@@ -26,6 +26,12 @@ class PinnedToCpu {
   cpu_set_t previous_;
 };
 
+// The round trip of a cache line between two CPUs, ns: two threads pinned to `cpu_a` and `cpu_b`
+// hand a flag back and forth (median of 5 blocks of 20000). On a VM it shows how far apart the
+// host placed the two vCPUs (tens of ns on one core complex, hundreds across), which is what
+// threads sharing neighbouring data pay.
+double round_trip_ns(int cpu_a, int cpu_b);
+
 // A rate of `threads` threads measured against single-thread rates pinned to each CPU.
 struct CoreScaling {
   double over_fastest_cpu = 0.0;  // rate / the fastest single CPU's rate

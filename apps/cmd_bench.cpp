@@ -305,6 +305,18 @@ void report_core_scaling(const BenchOptions& o, const studies::SpreadingLayout& 
   }
 }
 
+// --per-cpu: the cache-line round trip between the first CPU and each other one, ns.
+nlohmann::json round_trips(const char* when) {
+  nlohmann::json out = nlohmann::json::array();
+  const std::vector<int> cpus = allowed_cpus();
+  for (std::size_t k = 1; k < cpus.size(); ++k) {
+    const double ns = round_trip_ns(cpus[0], cpus[k]);
+    std::printf("cache-line round trip CPU %d <-> CPU %d (%s): %.0f ns\n", cpus[0], cpus[k], when, ns);
+    out.push_back({{"cpus", {cpus[0], cpus[k]}}, {"ns", ns}});
+  }
+  return out;
+}
+
 void run_bench(BenchOptions o) {
   if (o.cache_dir.empty()) o.cache_dir = (fs::canonical("/proc/self/exe").parent_path() / "bench-cache").string();
   const SavedState state = settled_bed(o, studies::build_spreading_layout(studies::SpreadingGeometry{}, 0));
@@ -312,6 +324,7 @@ void run_bench(BenchOptions o) {
   wide.width_y *= o.replicas;
   const auto layout = studies::build_spreading_layout(wide, 0);
   nlohmann::json cases = nlohmann::json::array();
+  const nlohmann::json trips_before = o.per_cpu ? round_trips("before") : nlohmann::json();
   std::printf("%-12s %8s %9s %8s %10s %16s %10s %8s %16s\n", "case", "threads", "particles", "steps",
               "wall_s", "particle_steps/s", "contacts/p", "bytes/p", "final state");
   for (bool blade : {false, true}) {
@@ -323,6 +336,7 @@ void run_bench(BenchOptions o) {
     }
     if (o.per_cpu) report_core_scaling(o, layout, state, blade, name, cases, entries_of_case);
   }
+  const nlohmann::json trips_after = o.per_cpu ? round_trips("after") : nlohmann::json();
   nlohmann::json doc = {{"benchmark", "paper spreading bed (Table 1)"},
                         {"blade_speed_m_s", o.blade_speed},
                         {"seed", o.seed},
@@ -334,6 +348,7 @@ void run_bench(BenchOptions o) {
                         {"load_average_1min_at_end", load_average()},
                         {"peak_rss_bytes", peak_rss_bytes()},
                         {"cases", cases}};
+  if (o.per_cpu) doc["cpu_round_trip_ns"] = {{"before", trips_before}, {"after", trips_after}};
   std::printf("peak resident memory %.1f MiB\n", peak_rss_bytes() / (1024.0 * 1024.0));
   if (!o.json_path.empty()) {
     const fs::path p(o.json_path);

@@ -28,6 +28,18 @@ TEST(BenchCpus, ACpuOutsideTheMaskIsRefused) {
   EXPECT_THROW(PinnedToCpu(CPU_SETSIZE - 1), std::runtime_error);
 }
 
+// A round trip is two transfers of one cache line: more than a nanosecond and far below a
+// millisecond (a time slice, which is what two threads sharing one CPU would measure).
+TEST(BenchCpus, RoundTripBetweenTwoCpusIsACacheLineTransfer) {
+  const std::vector<int> cpus = allowed_cpus();
+  if (cpus.size() < 2) GTEST_SKIP() << "one CPU";
+  const double ns = pb::app::round_trip_ns(cpus[0], cpus[1]);
+  EXPECT_GT(ns, 1.0);
+  EXPECT_LT(ns, 1e5);
+  EXPECT_THROW(pb::app::round_trip_ns(cpus[0], cpus[0]), std::invalid_argument);
+  EXPECT_THROW(pb::app::round_trip_ns(cpus[0], CPU_SETSIZE - 1), std::invalid_argument);
+}
+
 // Two cores of 2e7 and 1.5e7 particle-steps/s: two threads cannot beat 3.5e7, which is 1.75x the
 // faster core; 3e7 is 1.5x that core and 6/7 of what the two give.
 TEST(BenchCpus, ScalingIsAgainstTheSumOfTheFastestCores) {
