@@ -295,7 +295,7 @@ void report_core_scaling(const BenchOptions& o, const studies::SpreadingLayout& 
     const int threads = entry["threads"].get<int>();
     if (threads < 2) continue;
     const CoreScaling s = core_scaling(entry["particle_steps_per_s"].get<double>(), threads, cpu_rates);
-    std::printf("  %s, %d threads: %.2fx the fastest single CPU; its %d fastest CPUs alone sum to "
+    std::printf("  %s, %d threads: %.2fx the fastest single CPU; the %d fastest CPU(s) alone sum to "
                 "%.2fx; efficiency %.2f\n",
                 name, threads, s.over_fastest_cpu, std::min<int>(threads, cpu_rates.size()), s.bound,
                 s.efficiency);
