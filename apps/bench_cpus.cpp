@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <functional>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -47,7 +49,13 @@ double round_trip_ns(int cpu_a, int cpu_b) {
   std::vector<double> ns;
   // The partner answers each odd value with the next even one.
   std::thread partner([&] {
-    const PinnedToCpu pin(cpu_b);
+    // Both CPUs are in the mask, so pinning fails only if the mask changed meanwhile; the partner
+    // then answers from wherever it runs rather than leave the caller spinning.
+    std::optional<PinnedToCpu> pin;
+    try {
+      pin.emplace(cpu_b);
+    } catch (const std::runtime_error&) {
+    }
     for (long k = 0; k < trips * blocks; ++k) {
       while (flag.load(std::memory_order_acquire) != 2 * k + 1) {
       }
