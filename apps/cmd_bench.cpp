@@ -4,8 +4,9 @@
 // (a) the settled bed at rest and (b) the blade moving at 100 mm/s, for each thread count.
 // --replicas K lays K copies of the settled bed side by side along the periodic width (a bed K
 // times as wide, with the same packing and contacts), to time and size large beds.
-// --per-cpu also times one thread pinned to each CPU, and states each thread count's rate against
-// the sum of those cores' own rates (on a shared VM the cores can differ; bench_cpus.hpp).
+// --per-cpu also times one thread pinned to each CPU, states each thread count's rate against the
+// sum of those cores' own rates, and measures the cache-line round trip between the CPUs before
+// and after (on a shared VM the cores, and their distance, can differ; bench_cpus.hpp).
 // Each run ends with a fingerprint of the final state: equal fingerprints mean bit-identical
 // trajectories (across thread counts, or before and after a change to the engine).
 #include <omp.h>
@@ -376,8 +377,9 @@ void add_bench_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--json", opts->json_path, "Where to write the JSON results")->capture_default_str();
   cmd->add_flag("--per-cpu", opts->per_cpu,
-                "Also time one thread pinned to each CPU, and judge the thread counts against the "
-                "sum of those cores' own rates (shared VMs can have unequal cores)");
+                "Also time one thread pinned to each CPU, judge the thread counts against the sum "
+                "of those cores' own rates, and measure the cache-line round trip between the CPUs "
+                "(the cores of a shared VM can differ, and so can their distance)");
   cmd->add_option("--cache", opts->cache_dir, "Folder for the cached settled bed (default: beside the executable)");
   cmd->callback([opts] { run_bench(*opts); });
 }
