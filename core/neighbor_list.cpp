@@ -145,6 +145,24 @@ inline std::uint32_t first_above(const std::uint32_t* items, std::uint32_t begin
   return end;
 }
 
+// Counts per group (begin[g + 1]) into offsets (begin[g]).
+void prefix_sum(std::vector<std::uint32_t>& begin) {
+  for (std::size_t i = 0; i + 1 < begin.size(); ++i) begin[i + 1] += begin[i];
+}
+
+// Indices 0..count-1 grouped by key(index) < groups, by counting sort (index order kept inside a
+// group): group g is items[begin[g]], ..., items[begin[g + 1] - 1].
+template <class Key>
+void group_by_key(std::size_t count, std::size_t groups, Key key, std::vector<std::uint32_t>& begin,
+                  std::vector<std::uint32_t>& items) {
+  begin.assign(groups + 1, 0);
+  for (std::size_t k = 0; k < count; ++k) ++begin[key(k) + 1];
+  prefix_sum(begin);
+  items.resize(count);
+  std::vector<std::uint32_t> fill(begin.begin(), begin.end() - 1);
+  for (std::size_t k = 0; k < count; ++k) items[fill[key(k)]++] = static_cast<std::uint32_t>(k);
+}
+
 struct OldContact {
   std::uint32_t partner;
   double sign;
@@ -167,7 +185,7 @@ void collect_old_pairs(const ContactLists& old, const std::vector<std::int64_t>&
       }
   };
   visit([&](std::int64_t na, std::int64_t nb, std::uint32_t) { ++begin[std::min(na, nb) + 1]; });
-  for (std::size_t i = 0; i < n_new; ++i) begin[i + 1] += begin[i];
+  prefix_sum(begin);
   entries.resize(begin[n_new]);
   std::vector<std::uint32_t> fill(begin.begin(), begin.end() - 1);
   visit([&](std::int64_t na, std::int64_t nb, std::uint32_t p) {
@@ -216,23 +234,18 @@ class OldSprings {
   std::vector<OldContact> entries_;
 };
 
-// Particles binned into cells (counting sort: index order inside a cell).
+// Particles binned into cells (group_by_key: index order inside a cell).
 struct CellBins {
   std::vector<int> cell_of;                     // per particle
   std::vector<std::uint32_t> begin, items;      // items of cell c: [begin[c], begin[c + 1])
 };
 
 CellBins bin_particles(const Particles& P, const CellGrid& grid) {
-  const std::size_t n = P.size();
-  const int n_cells = grid.count();
-  CellBins bins{std::vector<int>(n), std::vector<std::uint32_t>(n_cells + 1, 0), std::vector<std::uint32_t>(n)};
-  for (std::size_t i = 0; i < n; ++i) {
-    bins.cell_of[i] = grid.cell_of(P.position[i]);
-    ++bins.begin[bins.cell_of[i] + 1];
-  }
-  for (int c = 0; c < n_cells; ++c) bins.begin[c + 1] += bins.begin[c];
-  std::vector<std::uint32_t> fill(bins.begin.begin(), bins.begin.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) bins.items[fill[bins.cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  CellBins bins;
+  bins.cell_of.resize(P.size());
+  for (std::size_t i = 0; i < P.size(); ++i) bins.cell_of[i] = grid.cell_of(P.position[i]);
+  group_by_key(P.size(), grid.count(), [&](std::size_t i) { return bins.cell_of[i]; }, bins.begin,
+               bins.items);
   return bins;
 }
 
@@ -283,14 +296,8 @@ void find_chunk_pairs(const Particles& P, const Domain& domain, const CellGrid& 
 
 // Reverse incidence: the pairs where each particle is the partner, in increasing pair index.
 void build_reverse_incidence(ContactLists& out, std::size_t n) {
-  const std::size_t n_pairs = out.pair_partner.size();
-  out.reverse_begin.assign(n + 1, 0);
-  for (std::size_t p = 0; p < n_pairs; ++p) ++out.reverse_begin[out.pair_partner[p] + 1];
-  for (std::size_t i = 0; i < n; ++i) out.reverse_begin[i + 1] += out.reverse_begin[i];
-  out.reverse_pair.resize(n_pairs);
-  std::vector<std::uint32_t> fill(out.reverse_begin.begin(), out.reverse_begin.end() - 1);
-  for (std::size_t p = 0; p < n_pairs; ++p)
-    out.reverse_pair[fill[out.pair_partner[p]]++] = static_cast<std::uint32_t>(p);
+  group_by_key(out.pair_partner.size(), n, [&](std::size_t p) { return out.pair_partner[p]; },
+               out.reverse_begin, out.reverse_pair);
 }
 
 // The wall candidates of chunk `chunk`, with the history of touching wall contacts carried over
@@ -322,10 +329,6 @@ void find_chunk_wall_candidates(const Particles& P, const std::vector<Wall>& wal
     }
     wall_begin[i + 1] = count;
   }
-}
-
-void prefix_sum(std::vector<std::uint32_t>& begin) {
-  for (std::size_t i = 0; i + 1 < begin.size(); ++i) begin[i + 1] += begin[i];
 }
 
 }  // namespace
