@@ -22,6 +22,13 @@ std::int64_t Particles::add(const Vec3& pos, double diameter, double density, in
   return next_id++;
 }
 
+void Particles::fix(std::size_t i) {
+  velocity[i] = Vec3::Zero();
+  angular_velocity[i] = Vec3::Zero();
+  inverse_mass[i] = 0.0;
+  inverse_inertia[i] = 0.0;
+}
+
 namespace {
 template <class T>
 void gather(std::vector<T>& v, const std::vector<std::uint32_t>& old_index) {

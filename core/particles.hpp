@@ -26,6 +26,12 @@ struct Particles {
   std::int64_t add(const Vec3& pos, double diameter, double density, int material_id,
                    const Vec3& vel = Vec3::Zero(), const Vec3& spin = Vec3::Zero());
 
+  // Fixes the particle in slot i in place (LIGGGHTS `fix freeze`): zero velocity and spin, and
+  // zero inverse mass and inertia, so no force, torque or gravity moves it. Its contacts still use
+  // its real mass and radius. A glued layer of particles makes a rough wall.
+  void fix(std::size_t i);
+  bool is_fixed(std::size_t i) const { return inverse_mass[i] == 0.0; }
+
   // Keeps the particles old_index[k] at new slot k, in that order (drops the rest).
   void reorder(const std::vector<std::uint32_t>& old_index);
 

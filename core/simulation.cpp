@@ -178,12 +178,20 @@ void Simulation::run(std::int64_t steps) {
   for (std::int64_t s = 0; s < steps; ++s) advance(s + 1 < steps);
 }
 
+void Simulation::forget_tangential_history() {
+  std::fill(lists_.pair_spring.begin(), lists_.pair_spring.end(), Vec3::Zero());
+  std::fill(lists_.wall_spring.begin(), lists_.wall_spring.end(), Vec3::Zero());
+  prepared_ = false;  // the forces of the current state change with them
+}
+
 double Simulation::kinetic_energy() const {
   double e = 0.0;
   const Particles& P = particles_;
-  for (std::size_t i = 0; i < P.size(); ++i)
-    e += 0.5 * P.mass[i] * P.velocity[i].squaredNorm() +
-         0.5 / P.inverse_inertia[i] * P.angular_velocity[i].squaredNorm();
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    e += 0.5 * P.mass[i] * P.velocity[i].squaredNorm();
+    if (P.inverse_inertia[i] > 0.0)  // a fixed particle (Particles::fix) neither moves nor spins
+      e += 0.5 / P.inverse_inertia[i] * P.angular_velocity[i].squaredNorm();
+  }
   return e;
 }
 

@@ -99,6 +99,10 @@ class Simulation {
   // Bytes held by the particle arrays and the contact lists (allocated capacity, not size).
   std::size_t memory_bytes() const;
 
+  // Sets every tangential spring to zero, as a restart from positions and velocities alone would
+  // (LIGGGHTS read_data): for cross-checks with another code from an identical state.
+  void forget_tangential_history();
+
   // Forces the neighbour lists to be rebuilt before the next force evaluation.
   void request_rebuild() { needs_rebuild_ = true; }
   // Computes forces at the current state without advancing (done before the first step).

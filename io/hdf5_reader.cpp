@@ -92,7 +92,10 @@ ParticleState read_particle_state(const std::string& path) {
     s.diameter = read_array<double>(file, "/particles/diameter", H5T_NATIVE_DOUBLE, 1);
     s.id = read_array<std::int64_t>(file, "/particles/id", H5T_NATIVE_INT64, 1);
     s.material = read_array<std::int32_t>(file, "/particles/material", H5T_NATIVE_INT32, 1);
+    if (H5Lexists(file, "/particles/fixed", H5P_DEFAULT) > 0)
+      s.fixed = read_array<std::uint8_t>(file, "/particles/fixed", H5T_NATIVE_UINT8, 1);
     const std::size_t n = s.id.size();
+    if (!s.fixed.empty() && s.fixed.size() != n) throw std::runtime_error("HDF5: /particles/fixed differs in length");
     if (s.position.size() != n || s.velocity.size() != n || s.angular_velocity.size() != n ||
         s.diameter.size() != n || s.material.size() != n)
       throw std::runtime_error("HDF5: the /particles datasets differ in length");

@@ -27,6 +27,8 @@ ParticleState capture_state(const Simulation& sim, const std::string& config_yam
     s.id.push_back(P.id[k]);
     s.material.push_back(P.material[k]);
   }
+  if (std::any_of(order.begin(), order.end(), [&](std::size_t k) { return P.is_fixed(k); }))
+    for (std::size_t k : order) s.fixed.push_back(P.is_fixed(k) ? 1 : 0);
   s.time_s = sim.time();
   s.timestep_s = sim.timestep();
   s.step = sim.step_count();
@@ -91,6 +93,7 @@ void write_file(const std::string& path, const ParticleState& s) {
     write_array(group, "diameter", H5T_NATIVE_DOUBLE, s.diameter.data(), s.size(), 1);
     write_array(group, "id", H5T_NATIVE_INT64, s.id.data(), s.size(), 1);
     write_array(group, "material", H5T_NATIVE_INT32, s.material.data(), s.size(), 1);
+    if (!s.fixed.empty()) write_array(group, "fixed", H5T_NATIVE_UINT8, s.fixed.data(), s.size(), 1);
   }
   write_string_dataset(file, "config", s.config);
   write_attribute(file, "time_s", H5T_NATIVE_DOUBLE, &s.time_s);

@@ -21,6 +21,7 @@ struct ParticleState {
   std::vector<double> diameter;        // m
   std::vector<std::int64_t> id;
   std::vector<std::int32_t> material;
+  std::vector<std::uint8_t> fixed;     // 1: held in place (Particles::fix); empty when none is
   double time_s = 0.0;
   double timestep_s = 0.0;
   std::int64_t step = 0;

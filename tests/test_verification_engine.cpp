@@ -681,3 +681,40 @@ TEST(NeighbourLists, SpringDroppedWhenContactOpens) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------- fixed particles
+
+// A fixed particle (Particles::fix, LIGGGHTS `fix freeze`) carries a damped elastic sphere resting
+// on it under gravity. Statics: the sphere comes to rest where the Hertz force balances its
+// weight, m g = 4/3 Y* sqrt(R*) delta^(3/2) with R* = R/2 and Y* = E / (2 (1 - nu^2)) for two
+// equal spheres of one material; the fixed one stays where it was, to the bit, though it carries
+// the weight and gravity acts on it too.
+TEST(FixedParticles, AFixedSphereCarriesARestingOneAtTheHertzOverlapWithoutMoving) {
+  pb::Material m = pbtest::paper_material();
+  m.sliding_friction = 0.0;
+  m.rolling_friction = 0.0;
+  m.cohesion_energy_density = 0.0;
+  m.restitution = 0.3;  // strong damping: the sphere settles within the run
+  const double R = 15e-6;
+  pb::SimulationSettings s;
+  s.domain.min = Vec3(0, 0, 0);
+  s.domain.max = Vec3(200e-6, 200e-6, 400e-6);
+  s.timestep = 1e-8;
+  pb::Simulation sim({m}, {}, s);
+  const Vec3 base(100e-6, 100e-6, 100e-6);
+  const std::int64_t fixed_id = sim.add_particle(base, 2 * R, 0);
+  const std::int64_t free_id = sim.add_particle(base + Vec3(0, 0, 2 * R), 2 * R, 0);
+  sim.particles().fix(pbtest::slot_of(sim, fixed_id));
+  sim.run(200000);  // 2 ms: tens of damped oscillation periods
+  const auto& P = sim.particles();
+  const std::size_t a = pbtest::slot_of(sim, fixed_id), b = pbtest::slot_of(sim, free_id);
+  EXPECT_TRUE(P.is_fixed(a));
+  EXPECT_EQ(P.position[a], base);
+  EXPECT_EQ(P.velocity[a], Vec3::Zero());
+  const double mass = pbtest::sphere_mass(R, m.density);
+  const double ystar = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+  const double delta = std::pow(mass * 9.81 / (4.0 / 3.0 * ystar * std::sqrt(R / 2.0)), 2.0 / 3.0);
+  const double overlap = 2 * R - (P.position[b] - P.position[a]).norm();
+  EXPECT_NEAR(overlap, delta, 0.01 * delta);
+  EXPECT_LT(P.velocity[b].norm(), 1e-6);
+}
