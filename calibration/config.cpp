@@ -200,11 +200,13 @@ SlipConfig parse_slip_config(const io::YamlDocument& doc) {
   out.file = doc.file;
   out.resolved_yaml = io::to_yaml_text(doc.root);
   const MapReader plate = root.map("plate");
-  plate.allow_only({"material"});
+  plate.allow_only({"material", "surface"});
   Common c = read_common(root, plate, out.wall_material_name);
   out.powder = c.powder;
   out.seed = c.seed;
   SlipSetup& s = out.setup;
+  s.plate_surface = plate.choice("surface", {"smooth", "glued_layer"}, "glued_layer") == "smooth" ? PlateSurface::smooth
+                                                                                          : PlateSurface::glued_layer;
   const double d_mean = out.powder.mean_diameter();
   if (root.has("layer")) {
     const MapReader m = root.map("layer");
@@ -241,35 +243,46 @@ SlipConfig parse_slip_config(const io::YamlDocument& doc) {
   s.settle = read_settle(root, s.settle);
   if (root.has("onset")) {
     const MapReader m = root.map("onset");
-    m.allow_only({"method", "slip_distance_diameters", "slip_velocity", "check_interval", "bisection", "ramp"});
-    s.method = m.choice("method", {"bisection", "ramp"}, "bisection") == "ramp" ? SlipSetup::Method::ramp
-                                                                              : SlipSetup::Method::bisection;
-    s.slip_distance_diameters = m.number_or("slip_distance_diameters", s.slip_distance_diameters, Range::positive());
-    s.slip_velocity = m.number_or("slip_velocity", s.slip_velocity, Range::non_negative());
+    m.allow_only({"check_interval", "uniform_slip", "creep_onset"});
     s.check_interval = m.number_or("check_interval", s.check_interval, Range::positive());
-    if (m.has("bisection")) {
-      const MapReader b = m.map("bisection");
-      b.allow_only({"low_deg", "high_deg", "tolerance_deg", "trial_rate_deg_per_s", "hold_time"});
-      s.low_deg = b.number_or("low_deg", s.low_deg, Range::half_open(0.0, 90.0));
-      s.high_deg = b.number_or("high_deg", s.high_deg, Range::open_closed(0.0, 90.0));
-      if (!(s.high_deg > s.low_deg))
-        throw b.error("high_deg", "an angle above low_deg (" + io::format_number(s.low_deg) + ")",
-                      io::format_number(s.high_deg));
-      s.tolerance_deg = b.number_or("tolerance_deg", s.tolerance_deg, Range::positive());
-      s.trial_rate_deg_per_s = b.number_or("trial_rate_deg_per_s", s.trial_rate_deg_per_s, Range::non_negative());
-      s.hold_time = b.number_or("hold_time", s.hold_time, Range::positive());
+    if (m.has("uniform_slip")) {
+      const MapReader r = m.map("uniform_slip");
+      r.allow_only({"rate_deg_per_s", "start_deg", "max_deg", "approach_rate_deg_per_s", "approach_margin_deg",
+                    "velocity", "velocity_threshold", "forget_contact_history", "velocity_window", "moved_fraction", "distance_diameters"});
+      UniformSlipSpec& u = s.uniform;
+      u.rate_deg_per_s = r.number_or("rate_deg_per_s", u.rate_deg_per_s, Range::positive());
+      u.start_deg = r.number_or("start_deg", u.start_deg, Range::half_open(0.0, 90.0));
+      u.approach_rate_deg_per_s = r.number_or("approach_rate_deg_per_s", u.approach_rate_deg_per_s, Range::non_negative());
+      u.approach_margin_deg = r.number_or("approach_margin_deg", u.approach_margin_deg, Range::positive());
+      u.max_deg = r.number_or("max_deg", u.max_deg, Range::open_closed(0.0, 90.0));
+      if (!(u.max_deg > u.start_deg))
+        throw r.error("max_deg", "an angle above start_deg (" + io::format_number(u.start_deg) + ")",
+                      io::format_number(u.max_deg));
+      u.velocity = r.choice("velocity", {"mean", "median"}, u.velocity == UniformSlipSpec::Velocity::mean ? "mean" : "median") == "mean"
+                       ? UniformSlipSpec::Velocity::mean
+                       : UniformSlipSpec::Velocity::median;
+      u.velocity_threshold = r.number_or("velocity_threshold", u.velocity_threshold, Range::positive());
+      u.velocity_window = r.number_or("velocity_window", u.velocity_window, Range::non_negative());
+      u.moved_fraction = r.number_or("moved_fraction", u.moved_fraction, Range::open_closed(0.0, 1.0));
+      u.forget_contact_history = r.boolean_or("forget_contact_history", u.forget_contact_history);
+      u.distance_diameters = r.number_or("distance_diameters", u.distance_diameters, Range::positive());
     }
-    if (m.has("ramp")) {
-      const MapReader r = m.map("ramp");
-      r.allow_only({"rate_deg_per_s", "start_deg", "max_deg", "velocity_threshold", "velocity_window"});
-      s.ramp_rate_deg_per_s = r.number_or("rate_deg_per_s", s.ramp_rate_deg_per_s, Range::positive());
-      s.ramp_start_deg = r.number_or("start_deg", s.ramp_start_deg, Range::half_open(0.0, 90.0));
-      s.ramp_max_deg = r.number_or("max_deg", s.ramp_max_deg, Range::open_closed(0.0, 90.0));
-      if (!(s.ramp_max_deg > s.ramp_start_deg))
-        throw r.error("max_deg", "an angle above start_deg (" + io::format_number(s.ramp_start_deg) + ")",
-                      io::format_number(s.ramp_max_deg));
-      s.velocity_threshold = r.number_or("velocity_threshold", s.velocity_threshold, Range::positive());
-      s.velocity_window = r.number_or("velocity_window", s.velocity_window, Range::positive());
+    if (m.has("creep_onset")) {
+      const MapReader b = m.map("creep_onset");
+      b.allow_only({"enabled", "slip_distance_diameters", "slip_velocity", "low_deg", "high_deg", "tolerance_deg",
+                    "trial_rate_deg_per_s", "hold_time"});
+      CreepOnsetSpec& c = s.creep;
+      c.enabled = b.boolean_or("enabled", c.enabled);
+      c.slip_distance_diameters = b.number_or("slip_distance_diameters", c.slip_distance_diameters, Range::positive());
+      c.slip_velocity = b.number_or("slip_velocity", c.slip_velocity, Range::non_negative());
+      c.low_deg = b.number_or("low_deg", c.low_deg, Range::half_open(0.0, 90.0));
+      c.high_deg = b.number_or("high_deg", c.high_deg, Range::open_closed(0.0, 90.0));
+      if (!(c.high_deg > c.low_deg))
+        throw b.error("high_deg", "an angle above low_deg (" + io::format_number(c.low_deg) + ")",
+                      io::format_number(c.high_deg));
+      c.tolerance_deg = b.number_or("tolerance_deg", c.tolerance_deg, Range::positive());
+      c.trial_rate_deg_per_s = b.number_or("trial_rate_deg_per_s", c.trial_rate_deg_per_s, Range::non_negative());
+      c.hold_time = b.number_or("hold_time", c.hold_time, Range::positive());
     }
   }
   check(root, s);

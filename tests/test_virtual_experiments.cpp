@@ -104,15 +104,19 @@ TEST(ExperimentConfig, BadValuesGiveOneLineErrors) {
   EXPECT_NE(repose_error({"timestep=1e-6"}).find("timestep (from --set): time step"), std::string::npos);
   EXPECT_NE(repose_error({"materials.powder.restitution=0"}).find("materials.powder.restitution"), std::string::npos);
   EXPECT_NE(slip_error({"layer.length_diameters=2"}).find("layer.length_diameters (from --set): expected at least"), std::string::npos);
-  EXPECT_NE(slip_error({"onset.method=wobble"}).find("onset.method"), std::string::npos);
-  EXPECT_NE(slip_error({"onset.bisection.high_deg=95"}).find("onset.bisection.high_deg"), std::string::npos);
+  EXPECT_NE(slip_error({"plate.surface=sandpaper"}).find("plate.surface (from --set): expected one of smooth, glued_layer"),
+            std::string::npos);
+  EXPECT_NE(slip_error({"onset.uniform_slip.rate_deg_per_s=0"}).find("onset.uniform_slip.rate_deg_per_s"), std::string::npos);
+  EXPECT_NE(slip_error({"onset.uniform_slip.max_deg=95"}).find("onset.uniform_slip.max_deg"), std::string::npos);
+  EXPECT_NE(slip_error({"onset.uniform_slip.moved_fraction=1.5"}).find("onset.uniform_slip.moved_fraction"), std::string::npos);
+  EXPECT_NE(slip_error({"onset.creep_onset.high_deg=95"}).find("onset.creep_onset.high_deg"), std::string::npos);
   EXPECT_NE(slip_error({"layer.periodic=[true]"}).find("layer.periodic (from --set): expected a list of 2 booleans"), std::string::npos);
   EXPECT_NE(slip_error({"plate.material=glass"}).find("plate.material"), std::string::npos);
   // Misspelt keys in the file name the line.
   std::string text = quick_text("slip.yaml");
   text.replace(text.find("hold_time"), 9, "hold_tme");
   e = slip_error({}, text);
-  EXPECT_NE(e.find("onset.bisection.hold_tme: expected one of"), std::string::npos) << e;
+  EXPECT_NE(e.find("onset.creep_onset.hold_tme: expected one of"), std::string::npos) << e;
   EXPECT_NE(e.find("exp.yaml:"), std::string::npos) << e;
   // An override of a key that does not exist anywhere.
   e = repose_error({"nonsense.key=1"});
@@ -203,86 +207,120 @@ TEST(ReposeExperiment, DeterministicForASeedAndAnyThreadCount) {
   EXPECT_NE(other_seed.final_state->particles().position[0], pa.position[0]);
 }
 
-// ---- Slip: a thin non-cohesive layer ----
+// ---- Slip: small layers against statics ----
 //
-// Without cohesion a layer on a plate has two ways to go down: its bottom particles slide on the
-// plate, which needs tan(theta) > mu_wall, or they roll, which against the constant directional
-// torque model (M = mu_r R F_n, R* = R_i on a wall) needs tan(theta) > mu_r. The weaker one sets
-// the onset: with mu_r 0.15 a sphere starts rolling at atan(0.15) = 8.53 deg whatever the sliding
-// friction, so the sliding test uses mu_r 0.6 (rolling at 31.0 deg) and the rolling test low wall
-// friction case uses a wall friction of 0.8.
+// Without cohesion a layer on a smooth plate has two ways to go down: its bottom particles slide on
+// the plate, which needs tan(theta) > mu_plate, or they roll, which against the constant
+// directional torque model (M = mu_r R F_n, R* = R_i on a wall) needs tan(theta) > mu_r. With
+// mu_r 1.0 (rolling at 45 deg) a layer on a plate of friction 0.3 can only slide, as one block, at
+// atan(0.3) = 16.70 deg.
+//
+// Ramped at a rate r, a block that starts to slide at theta_c accelerates at g r t / cos(theta_c)
+// (to first order in the tilt past theta_c), so its mass-mean velocity reaches the criterion's
+// threshold v a time sqrt(2 v cos(theta_c) / (g r)) later: the reading lies above theta_c by at
+// most sqrt(2 v r cos(theta_c) / g) (1.67 deg at 250 deg/s for 1 mm/s), and that lag falls as
+// sqrt(r). Reading at two rates and extrapolating a + b sqrt(r) to r = 0 gives theta_c itself.
 
-PowderSpec layer_powder(double mu_wall, double mu_r) {
-  PowderSpec p = tiny_powder(0.5, mu_r, 0.0);
-  p.wall.sliding_friction = mu_wall;
-  p.wall.rolling_friction = mu_r;
+PowderSpec block_powder(double mu_plate, double k) {
+  PowderSpec p = tiny_powder(0.5, 1.0, k);
+  p.wall.name = "plate";
+  p.wall.sliding_friction = mu_plate;
   return p;
 }
 
-SlipSetup thin_layer() {
+SlipSetup small_layer(double thickness_diameters, double rate_deg_per_s) {
   SlipSetup s;
-  s.layer.thickness_diameters = 2.0;
+  s.plate_surface = PlateSurface::smooth;  // the statics of a bare plate
+  s.layer.thickness_diameters = thickness_diameters;
   s.layer.length_diameters = 8.0;
   s.layer.width_diameters = 8.0;
   s.settle.rest_energy_per_particle = 1e-16;
   s.settle.rest_window = 0.5e-3;
   s.settle.max_time = 0.03;
-  s.slip_distance_diameters = 0.5;
-  s.hold_time = 3e-3;
-  s.tolerance_deg = 1.0;
+  s.creep.enabled = false;
+  s.uniform.rate_deg_per_s = rate_deg_per_s;
+  s.uniform.approach_rate_deg_per_s = 2000.0;
+  s.uniform.approach_margin_deg = 4.0;
   return s;
 }
 
 double limit_deg(double mu) { return std::atan(mu) / degree; }
 
-TEST(SlipExperiment, SlidingOnsetFollowsTheWallFriction) {
-  const double mu_r = 0.6;
-  // Statics: the layer must slide once tan(theta) exceeds the wall friction, so the onset is at
-  // most atan(mu_wall) (11.3 and 21.8 deg) plus the bracket (1 deg). It may come earlier: local
-  // sliding and rolling of the loosest bottom particles, which the median-displacement criterion
-  // counts once it does not die out. On this 102-particle layer that early onset varies from
-  // layer to layer (seeds 1-4 at wall mu 0.4: 1.8-5.3 deg early), so the means of three seeds
-  // are asserted: at most the limit, rising with the wall friction by at least half the rise of
-  // atan(mu), and at low friction (where the bottom particles hold) within 2 deg of the limit.
-  // A wrong wall material (the powder's 0.5) or a missing Coulomb cap would be far outside.
-  double low_mean = 0.0, high_mean = 0.0;
-  const int seeds = 3;
-  SlipResult first_high;
-  for (int seed = 1; seed <= seeds; ++seed) {
-    const SlipResult low = run_slip(layer_powder(0.2, mu_r), thin_layer(), seed);
-    SlipResult high = run_slip(layer_powder(0.4, mu_r), thin_layer(), seed);
-    std::printf("seed %d: slip (mu_r %.1f) wall mu 0.2: %.2f deg, wall mu 0.4: %.2f deg; %.1f + %.1f s, %zu particles\n",
-                seed, mu_r, low.angle_deg, high.angle_deg, low.wall_time, high.wall_time, low.particles);
-    ASSERT_TRUE(low.found && high.found);
-    low_mean += low.angle_deg / seeds;
-    high_mean += high.angle_deg / seeds;
-    if (seed == 1) first_high = std::move(high);
-  }
-  const double bracket = thin_layer().tolerance_deg;
-  EXPECT_LE(low_mean, limit_deg(0.2) + bracket);
-  EXPECT_LE(high_mean, limit_deg(0.4) + bracket);
-  EXPECT_NEAR(low_mean, limit_deg(0.2), 2.0);
-  EXPECT_GT(high_mean - low_mean, 0.5 * (limit_deg(0.4) - limit_deg(0.2)));
-  // Well below the limit the layer holds.
-  const SlipTrial t = slip_trial(*first_high.settled_state, thin_layer(), 25e-6, limit_deg(0.4) - 5.0);
-  EXPECT_FALSE(t.slipped) << "median displacement " << t.median_displacement;
+double lag_bound_deg(double rate_deg_per_s, double theta_deg, double velocity) {
+  return std::sqrt(2.0 * velocity * rate_deg_per_s * degree * std::cos(theta_deg * degree) / 9.81) / degree;
 }
 
-// A layer's particles hold each other, so its rolling onset sits above the single-sphere limit
-// atan(mu_r) = 8.53 deg and moves with the arrangement: 9.5-15.8 deg over seeds 1-3 (and with the
-// rounding of the force sums: 10.9-14.4 deg after their order changed). The claim asserted is that
-// rolling, the weaker mode, sets it: no onset below atan(mu_r) less the bisection bracket, and the
-// mean of three seeds nearer atan(mu_r) than the sliding limit atan(0.8) = 38.7 deg.
-TEST(SlipExperiment, RollingSetsTheOnsetWhenItIsTheWeakerMode) {
+TEST(SlipExperiment, ALayerThatCannotRollSlidesAtThePlateFriction) {
+  const double theta_c = limit_deg(0.3);
+  double reading[2];
+  const double rates[2] = {250.0, 125.0};
+  for (int i = 0; i < 2; ++i) {
+    const SlipResult r = run_slip(block_powder(0.3, 0.0), small_layer(2.0, rates[i]), 1);
+    std::printf("block on mu 0.3 at %.0f deg/s: %.2f deg (statics %.2f, lag bound %.2f); %zu particles, %.1f s\n",
+                rates[i], r.angle_deg, theta_c, lag_bound_deg(rates[i], theta_c, 1e-3), r.particles, r.wall_time);
+    ASSERT_TRUE(r.found);
+    reading[i] = r.angle_deg;
+    EXPECT_GE(r.angle_deg, theta_c - 0.3);  // statics: no slip below atan(mu), within the 0.3 deg of elastic creep
+    EXPECT_LE(r.angle_deg, theta_c + lag_bound_deg(rates[i], theta_c, 1e-3) + 0.1);  // 0.1 deg: the layer is not rigid
+  }
+  // Halving the rate moves the reading by less than the 0.5 deg the preset's rate is chosen for
+  // (the theory's bound: 1.67 - 1.18 = 0.49 deg).
+  EXPECT_LE(std::abs(reading[0] - reading[1]), 0.5);
+  // a + b sqrt(r) through both readings, at r = 0.
+  const double b = (reading[0] - reading[1]) / (std::sqrt(rates[0]) - std::sqrt(rates[1]));
+  const double quasi_static = reading[0] - b * std::sqrt(rates[0]);
+  std::printf("extrapolated to rate 0: %.2f deg\n", quasi_static);
+  EXPECT_NEAR(quasi_static, theta_c, 0.4);
+}
+
+// On a rough plate (its contact layer glued) the layer cannot slide at the plate: it holds far past
+// the plate's friction limit, which on a smooth plate sets the angle (plus the ramp's lag).
+TEST(SlipExperiment, OnARoughPlateTheLayerDoesNotSlideAtThePlate) {
+  double smooth[2], glued[2];
+  const double plate_mu[2] = {0.1, 0.3};
+  for (int i = 0; i < 2; ++i) {
+    SlipSetup s = small_layer(3.0, 250.0);
+    smooth[i] = run_slip(block_powder(plate_mu[i], 0.0), s, 1).angle_deg;
+    s.plate_surface = PlateSurface::glued_layer;
+    s.uniform.rate_deg_per_s = 1000.0;  // only "far above" is asserted
+    const SlipResult g = run_slip(block_powder(plate_mu[i], 0.0), s, 1);
+    ASSERT_TRUE(g.found);
+    ASSERT_GT(g.glued_particles, 0u);
+    glued[i] = g.angle_deg;
+    std::printf("plate mu %.1f: smooth %.2f deg, glued %.2f deg (%zu of %zu glued)\n", plate_mu[i], smooth[i], glued[i],
+                g.glued_particles, g.particles);
+  }
+  for (int i = 0; i < 2; ++i) {
+    const double limit = limit_deg(plate_mu[i]);
+    EXPECT_GE(smooth[i], limit - 0.3);
+    EXPECT_LE(smooth[i], limit + lag_bound_deg(250.0, limit, 1e-3) + 0.1);  // 0.1 deg: the layer is not rigid
+    EXPECT_GT(glued[i], limit + 15.0);
+  }
+}
+
+// The creep onset (bisection over static holds) of a non-cohesive layer that can roll: with the
+// constant directional torque a sphere rolls once tan(theta) > mu_r, so with mu_r 0.15 the layer
+// creeps from about atan(0.15) = 8.53 deg, far below the sliding limit atan(0.8) = 38.7 deg. A
+// layer's particles hold each other, so the onset sits above atan(mu_r) and moves with the
+// arrangement (9.5-15.8 deg over seeds 1-3): asserted are no onset below atan(mu_r) less the
+// bracket and the mean of three seeds nearer atan(mu_r) than the sliding limit.
+TEST(SlipExperiment, RollingSetsTheCreepOnsetWhenItIsTheWeakerMode) {
   double mean = 0.0;
   const int seeds = 3;
-  const double bracket = thin_layer().tolerance_deg;
   for (int seed = 1; seed <= seeds; ++seed) {
-    const SlipResult r = run_slip(layer_powder(0.8, 0.15), thin_layer(), seed);
-    std::printf("seed %d: slip (wall mu 0.8, mu_r 0.15): %.2f deg; %.1f s\n", seed, r.angle_deg, r.wall_time);
-    ASSERT_TRUE(r.found);
-    EXPECT_GE(r.angle_deg, limit_deg(0.15) - bracket) << "seed " << seed;
-    mean += r.angle_deg / seeds;
+    SlipSetup s = small_layer(2.0, 2000.0);
+    s.uniform.approach_rate_deg_per_s = 0.0;  // the creep onset is asserted, not the slip
+    s.creep.enabled = true;
+    s.creep.tolerance_deg = 1.0;
+    s.creep.hold_time = 3e-3;
+    PowderSpec p = tiny_powder(0.5, 0.15, 0.0);
+    p.wall.sliding_friction = 0.8;
+    const SlipResult r = run_slip(p, s, seed);
+    std::printf("seed %d: creep onset (wall mu 0.8, mu_r 0.15): %.2f deg, uniform slip %.2f deg; %.1f s\n", seed,
+                r.creep_onset_deg, r.angle_deg, r.wall_time);
+    ASSERT_TRUE(r.creep_measured && r.creep_found);
+    EXPECT_GE(r.creep_onset_deg, limit_deg(0.15) - s.creep.tolerance_deg) << "seed " << seed;
+    mean += r.creep_onset_deg / seeds;
   }
   EXPECT_LT(mean, 0.5 * (limit_deg(0.15) + limit_deg(0.8)));
 }
@@ -319,11 +357,13 @@ TEST(ExperimentCommands, ReposeAndSlipWriteSummaries) {
 
   ASSERT_EQ(run_command("slip " + source_dir + "/data/quick/slip.yaml --out " + (out / "slip").string() +
                         " --threads 1 --quiet --set layer.thickness_diameters=1.5 --set layer.length_diameters=6"
-                        " --set layer.width_diameters=6 --set settle.max_time=3e-3 --set onset.bisection.tolerance_deg=20"
-                        " --set onset.bisection.hold_time=1e-3"),
+                        " --set layer.width_diameters=6 --set settle.max_time=3e-3"
+                        " --set onset.creep_onset.tolerance_deg=20 --set onset.creep_onset.hold_time=1e-3"
+                        " --set onset.uniform_slip.rate_deg_per_s=2000"),
             0);
   nlohmann::json s = pb::io::read_json_file((out / "slip" / "summary.json").string());
-  for (const char* key : {"angle_deg", "particles", "simulated_time_s", "wall_time_s", "settled", "trials", "bracket_deg"})
+  for (const char* key : {"angle_deg", "creep_onset_deg", "creep_trials", "creep_onset_bracket_deg", "ramp_history",
+                          "criterion", "particles", "simulated_time_s", "wall_time_s", "settled", "plate_surface"})
     EXPECT_TRUE(s.contains(key)) << key;
   EXPECT_TRUE(fs::exists(out / "slip" / "final.h5"));
   fs::remove_all(out);

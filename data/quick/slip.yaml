@@ -1,14 +1,15 @@
-# PowderBed quick demo: slipping angle of a thin layer on a tilted plate (a demo with a coarse
-# bisection; see data/paper/slip.yaml and docs/virtual-experiments.md).
+# PowderBed quick demo: the slipping angle of data/paper/slip.yaml on a smaller plate (10 x 10 mean
+# diameters, about 320 particles) with a faster ramp: a demo of the experiment in about 20 s, not a
+# converged angle (docs/virtual-experiments.md).
 #
 #   powderbed slip data/quick/slip.yaml --out results/slip-quick
 #
 # All values are SI (m, s, kg, Pa, J/m3). Override any value without editing the file, e.g.
-#   --set materials.powder.sliding_friction=0.5   --set layer.thickness_diameters=2
+#   --set materials.powder.sliding_friction=0.5   --set plate.surface=smooth
 description: >-
-  A layer of the paper's powder, 4 mean diameters thick on a periodic 12 x 12 mean-diameter
-  plate, settled flat; gravity is then tilted about y to trial angles (bisection) until the
-  layer's median down-slope displacement passes the slip distance within the hold time.
+  A layer of the paper's powder, 4 mean diameters thick on a periodic 10 x 10 mean-diameter
+  plate, settled; the particles touching the plate are glued to it; gravity is then tilted about y
+  until the layer slips as a whole.
 
 materials:
   powder:
@@ -29,14 +30,16 @@ powder:
 timestep: 4.0e-8
 seed: 1
 
-# The plate: of the powder's material (the paper's walls had the powder's properties).
+# The plate: of the powder's material (the paper's walls had the powder's properties), its contact
+# layer of powder glued in place (smooth: the bare plate).
 plate:
   material: powder
+  surface: glued_layer
 
 layer:
   thickness_diameters: 4      # nominal, at a settled solid fraction of bulk_packing
-  length_diameters: 12        # along x (down-slope), periodic
-  width_diameters: 12         # along y (the tilt axis), periodic
+  length_diameters: 10        # along x (down-slope), periodic
+  width_diameters: 10         # along y (the tilt axis), periodic
   periodic: [true, true]
   packing: 0.30               # of the inserted cloud
   bulk_packing: 0.55
@@ -48,12 +51,23 @@ settle:
   max_time: 0.05
 
 onset:
-  method: bisection
-  slip_distance_diameters: 0.5
   check_interval: 2.0e-5
-  bisection:
+  uniform_slip:                # the slipping angle: the tilt at which the layer slips as a whole
+    rate_deg_per_s: 500
+    approach_rate_deg_per_s: 2000  # a fast ramp finds the slip first; the slow one starts
+    approach_margin_deg: 5         # this far below it, from the fast ramp's state there
+    start_deg: 0
+    max_deg: 90
+    velocity: median           # the layer's down-slope velocity that half its mass exceeds ...
+    velocity_threshold: 1.0e-3 # m/s: above it for at least ...
+    velocity_window: 1.0e-3    # ... this long and until
+    moved_fraction: 0.5        # this mass fraction of the layer has moved
+    distance_diameters: 1.0    # one mean diameter down-slope
+  creep_onset:                 # reported beside it: bisection over static inclinations
+    enabled: true
     low_deg: 0
     high_deg: 90
     tolerance_deg: 2.0
-    trial_rate_deg_per_s: 0      # 0: each trial's tilt is applied at once
+    trial_rate_deg_per_s: 0    # 0: each trial's tilt is applied at once
     hold_time: 5.0e-3
+    slip_distance_diameters: 0.5
