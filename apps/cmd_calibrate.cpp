@@ -37,6 +37,9 @@ void run_calibrate(const CalibrateOptions& o) {
   j["config_file"] = o.config;
   j["overrides"] = o.overrides;
   j["config"] = c.resolved_yaml;
+  // The experiments as they ran (their files after the calibration's `set:` overrides).
+  j["experiments"] = {{"repose", {{"file", c.repose.file}, {"config", c.repose.resolved_yaml}}},
+                      {"slip", {{"file", c.slip.file}, {"config", c.slip.resolved_yaml}}}};
   io::write_json_file((fs::path(o.out) / "summary.json").string(), j);
   calibration::print_calibration_table(stdout, c.settings, r);
   std::printf("  results    %s\n", (fs::path(o.out) / "summary.json").string().c_str());

@@ -8,6 +8,6 @@ target_link_libraries(powderbed_calibration PUBLIC powderbed_core powderbed_stud
 # Calibration search (issue 5): grid, NLopt and surrogate strategies over the experiments above.
 target_sources(powderbed_calibration PRIVATE
   calibrate.cpp calibrate_store.cpp calibrate_batch.cpp calibrate_config.cpp calibrate_report.cpp grid.cpp nlopt_search.cpp
-  surrogate.cpp)
+  surrogate.cpp newton.cpp identifiability.cpp)
 # Evaluations are shared among MPI ranks through parallel/.
 target_link_libraries(powderbed_calibration PUBLIC NLopt::nlopt powderbed_parallel)

@@ -34,7 +34,7 @@ struct FixedParameter {
   double value = 0.0;
 };
 
-enum class Strategy { grid, nlopt, surrogate };
+enum class Strategy { grid, nlopt, surrogate, newton };
 const char* to_string(Strategy s);
 
 struct CalibrateSettings {
@@ -49,7 +49,9 @@ struct CalibrateSettings {
   int max_evaluations = 20;  // nlopt/surrogate: evaluations after the initial grid
   double xtol_rel = 1e-3;    // nlopt: on the normalised parameters
   double ftol_abs = 1e-6;    // nlopt: on the objective
-  double tolerance_rel = 0.04;  // surrogate: stop when both relative errors are below
+  double tolerance_rel = 0.04;  // surrogate, newton: stop when both relative errors are below
+  double newton_step = 0.2;     // newton: the design's step along each parameter, of its range
+  double newton_trust = 0.5;    // newton: longest step per parameter, of its range
   int parallel_evaluations = 1;  // tasks (parameter set x seed) at once, per MPI rank
   int threads = 0;               // OpenMP threads per rank (0: all); each task gets threads / parallel
   std::string experiment_hash;   // of the experiments' resolved configs (matches stored evaluations)
@@ -63,7 +65,10 @@ struct Evaluation {
   std::vector<double> x;
   std::vector<std::uint64_t> seeds;
   std::vector<std::array<double, 2>> per_seed;
-  std::array<double, 2> mean{}, std{};  // over seeds (std: sample standard deviation, 0 for one seed)
+  // Over the seeds that measured the angle (std: sample standard deviation, 0 for one seed); NaN
+  // when no seed could (the experiment returned NaN: e.g. a pile too flat for the five-point fit).
+  std::array<double, 2> mean{}, std{};
+  std::array<std::size_t, 2> measured{};  // seeds that measured each angle
   double objective = 0.0;
   double wall_time = 0.0;  // s, summed over seeds
   bool reused = false;     // read from OUT/evaluations
@@ -86,14 +91,21 @@ struct CalibrateResult {
   int computed = 0, reused = 0;
   double wall_time = 0.0;                   // s of this run
   std::vector<std::vector<double>> jacobian;  // [angle][parameter], deg per unit
+  std::string jacobian_source;              // the model it was taken from
   double condition_number = 0.0;            // of the Jacobian scaled by bounds and targets
-  bool determined = false;                  // both parameters pinned by the two targets
+  bool determined = false;                  // the targets pin every free parameter
+  std::vector<std::vector<std::string>> determined_by;  // per parameter: the targets that pin it
+  // More free parameters than targets: parameter sets (x) along which the model meets both targets.
+  std::vector<std::vector<double>> solution_family;
+  // Plain-language warnings: a target that does not respond to a parameter, a parameter at or
+  // near a bound, a search that did not converge, an unmeasurable angle.
   std::vector<std::string> notes;
   bool converged = false;
   std::string stop_reason;
 };
 
-// Weighted sum of squared relative errors of the angles.
+// Weighted sum of squared relative errors of the angles. An unmeasurable (NaN) angle counts as a
+// relative error of -1 (as if it were 0 deg): a poor point, never the best one.
 double calibration_objective(const CalibrateSettings& s, const std::array<double, 2>& angles);
 
 // Throws std::invalid_argument on inconsistent settings.

@@ -5,7 +5,9 @@
 #include <nlopt.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 
 #include "core/fnv1a.hpp"
@@ -91,9 +93,10 @@ void read_parameters(const MapReader& root, CalibrateSettings& s) {
 
 void read_search(const MapReader& root, CalibrateSettings& s) {
   s.strategy = [&] {
-    const std::string st = root.choice("strategy", {"grid", "nlopt", "surrogate"}, "surrogate");
-    return st == "grid" ? Strategy::grid : st == "nlopt" ? Strategy::nlopt : Strategy::surrogate;
+    const std::string st = root.choice("strategy", {"grid", "nlopt", "surrogate", "newton"}, "surrogate");
+    return st == "grid" ? Strategy::grid : st == "nlopt" ? Strategy::nlopt : st == "newton" ? Strategy::newton : Strategy::surrogate;
   }();
+  s.initial_grid = s.strategy != Strategy::newton;  // newton starts from a local design
   if (root.has("grid")) {
     const MapReader g = root.map("grid");
     g.allow_only({"points"});
@@ -111,10 +114,12 @@ void read_search(const MapReader& root, CalibrateSettings& s) {
   }
   if (root.has("search")) {
     const MapReader m = root.map("search");
-    m.allow_only({"max_evaluations", "initial_grid", "tolerance_rel"});
+    m.allow_only({"max_evaluations", "initial_grid", "tolerance_rel", "step", "trust"});
     if (m.has("max_evaluations")) s.max_evaluations = static_cast<int>(m.integer("max_evaluations", 0, 100000));
-    s.initial_grid = m.boolean_or("initial_grid", true);
+    s.initial_grid = m.boolean_or("initial_grid", s.initial_grid);
     s.tolerance_rel = m.number_or("tolerance_rel", s.tolerance_rel, Range::positive());
+    s.newton_step = m.number_or("step", s.newton_step, Range::open_closed(0.0, 0.5));
+    s.newton_trust = m.number_or("trust", s.newton_trust, Range::open_closed(0.0, 1.0));
   }
   if (root.has("nlopt")) {
     const MapReader m = root.map("nlopt");
@@ -191,6 +196,13 @@ void set_material_parameter(PowderSpec& spec, const std::string& wall_material, 
   if (wall) set(spec.wall);
 }
 
+std::string describe_point(const CalibrateSettings& s, const std::vector<double>& x) {
+  std::string out;
+  for (std::size_t j = 0; j < x.size() && j < s.parameters.size(); ++j)
+    out += (j ? ", " : "") + s.parameters[j].name + " " + io::format_number(x[j]);
+  return out;
+}
+
 AnglesFn make_experiment_angles(const CalibrateConfig& c) {
   return [c](const std::vector<double>& x, std::uint64_t seed) -> std::array<double, 2> {
     PowderSpec rp = c.repose.powder, sp = c.slip.powder;
@@ -203,11 +215,13 @@ AnglesFn make_experiment_angles(const CalibrateConfig& c) {
       set_material_parameter(sp, c.slip.wall_material_name, c.settings.parameters[j].name, x[j]);
     }
     const ReposeResult r = run_repose(rp, c.repose.setup, seed);
-    if (!r.angle_valid)  // a 0 would be fitted as if it were an angle
-      throw std::runtime_error("angle of repose not measurable (" + r.extraction.problem +
-                               "); enlarge the pile or read the height angle (extractor.angle: height)");
+    // A pile the reading cannot measure is an unmeasurable angle (NaN), a poor point for the search.
+    if (!r.angle_valid)
+      std::fprintf(stderr, "powderbed: calibrate: the angle of repose is not measurable at %s, seed %llu: %s\n",
+                   describe_point(c.settings, x).c_str(), static_cast<unsigned long long>(seed),
+                   r.extraction.problem.c_str());
     const SlipResult s = run_slip(sp, c.slip.setup, seed);
-    return {r.angle_deg, s.angle_deg};
+    return {r.angle_valid ? r.angle_deg : std::numeric_limits<double>::quiet_NaN(), s.angle_deg};
   };
 }
 

@@ -37,8 +37,11 @@ CalibrateConfig load_calibrate_config(const std::string& path, const std::vector
 // Sets the material parameter `name` (canonical, e.g. sliding_friction) on the powder (and wall).
 void set_material_parameter(PowderSpec& spec, const std::string& wall_material, const std::string& name,
                             double value);
-// The real experiments: (x, seed) -> {run_repose angle, run_slip angle}.
+// The real experiments: (x, seed) -> {run_repose angle, run_slip angle}. An angle of repose the
+// five-point reading cannot measure (a pile too flat or too small) is NaN, and why goes to stderr.
 AnglesFn make_experiment_angles(const CalibrateConfig& c);
+// "sliding_friction 0.3, cohesion_energy_density 2e4"
+std::string describe_point(const CalibrateSettings& s, const std::vector<double>& x);
 
 nlohmann::json calibration_summary(const CalibrateSettings& s, const CalibrateResult& r);
 void print_calibration_table(std::FILE* out, const CalibrateSettings& s, const CalibrateResult& r);

@@ -7,6 +7,7 @@
 #include <exception>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <stdexcept>
 
 #include "calibration/search.hpp"
@@ -81,7 +82,11 @@ void EvaluationStore::load() {
     if (j["parameter_names"].get<std::vector<std::string>>().size() != s_.parameters.size()) continue;
     e.x = j["parameters"].get<std::vector<double>>();
     e.seeds = j["seeds"].get<std::vector<std::uint64_t>>();
-    for (const auto& a : j["angles_per_seed_deg"]) e.per_seed.push_back({a[0].get<double>(), a[1].get<double>()});
+    // An unmeasurable angle is stored as null.
+    const auto angle = [](const nlohmann::json& v) {
+      return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
+    };
+    for (const auto& a : j["angles_per_seed_deg"]) e.per_seed.push_back({angle(a[0]), angle(a[1])});
     e.wall_time = j.value("wall_time_s", 0.0);
     e.phase = j.value("phase", "");
     if (e.seeds != s_.seeds || e.per_seed.size() != e.seeds.size()) continue;
@@ -94,14 +99,19 @@ void EvaluationStore::load() {
   }
 }
 
+// Mean and sample std over the seeds that measured the angle (an unmeasurable one is NaN); NaN
+// when none did.
 void EvaluationStore::finish(Evaluation& e) const {
-  const std::size_t n = e.per_seed.size();
   for (int a = 0; a < 2; ++a) {
     double sum = 0.0, sq = 0.0;
-    for (const auto& v : e.per_seed) sum += v[a];
-    e.mean[a] = sum / static_cast<double>(n);
-    for (const auto& v : e.per_seed) sq += (v[a] - e.mean[a]) * (v[a] - e.mean[a]);
+    std::size_t n = 0;
+    for (const auto& v : e.per_seed)
+      if (std::isfinite(v[a])) sum += v[a], ++n;
+    e.mean[a] = n > 0 ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
+    for (const auto& v : e.per_seed)
+      if (std::isfinite(v[a])) sq += (v[a] - e.mean[a]) * (v[a] - e.mean[a]);
     e.std[a] = n > 1 ? std::sqrt(sq / static_cast<double>(n - 1)) : 0.0;
+    e.measured[a] = n;
   }
   e.objective = calibration_objective(s_, e.mean);
 }
@@ -119,8 +129,9 @@ void EvaluationStore::store(const Evaluation& e) const {
   nlohmann::json per = nlohmann::json::array();
   for (const auto& v : e.per_seed) per.push_back({v[0], v[1]});
   j["angles_per_seed_deg"] = per;
-  j["repose_angle_deg"] = e.mean[0];
+  j["repose_angle_deg"] = e.mean[0];  // null: no seed could measure it
   j["slip_angle_deg"] = e.mean[1];
+  j["seeds_measured"] = {e.measured[0], e.measured[1]};
   j["angles_std_deg"] = {e.std[0], e.std[1]};
   j["objective"] = e.objective;
   j["wall_time_s"] = e.wall_time;

@@ -77,6 +77,20 @@ struct Surfaces {
 };
 Surfaces fit_surfaces(const std::vector<Evaluation>& evals, const EvaluationStore& store);
 
+// Both angles of `e` within tolerance_rel of their targets (false if one is unmeasurable).
+bool within_tolerance(const CalibrateSettings& s, const Evaluation& e);
+
+// A linear model of both angles about `centre` (u coordinates): angle ~ value + jacobian (u - centre),
+// weighted least squares over the evaluations that measured both angles, nearest weighing most.
+struct LocalPlane {
+  bool valid = false;
+  double value[2] = {0.0, 0.0};
+  std::vector<std::vector<double>> jacobian;  // [angle][parameter], deg per unit u
+  std::size_t points = 0;
+};
+LocalPlane fit_local_plane(const std::vector<Evaluation>& evals, const EvaluationStore& store,
+                           const std::vector<double>& centre);
+
 // Linear algebra helpers: solves A x = b (n x n, row-major) by Gauss-Jordan; false if singular.
 bool solve(std::vector<std::vector<double>> a, std::vector<double>& b);
 bool invert(std::vector<std::vector<double>>& a);
@@ -88,6 +102,12 @@ std::vector<std::vector<double>> grid_points(const CalibrateSettings& s);
 void run_grid(EvaluationStore& store, CalibrateResult& r);
 void run_nlopt(EvaluationStore& store, CalibrateResult& r);
 void run_surrogate(EvaluationStore& store, CalibrateResult& r);
+void run_newton(EvaluationStore& store, CalibrateResult& r);
+
+// After the search (r.parameters, r.converged, r.stop_reason set): the Jacobian of the strategy's
+// model at the best evaluation, the parameters' std, which targets determine each parameter, the
+// family of solutions for more parameters than targets, and the notes (identifiability.cpp).
+void assess_identifiability(const EvaluationStore& store, CalibrateResult& r);
 
 // The start point in u: the parameters' start values, else the best evaluation, else the centre.
 std::vector<double> start_point(const EvaluationStore& store);

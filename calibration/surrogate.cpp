@@ -94,15 +94,19 @@ std::vector<double> ResponseSurface::gradient(const std::vector<double>& u) cons
   return g;
 }
 
+// Each angle's surface is fitted to the evaluations that measured it.
 Surfaces fit_surfaces(const std::vector<Evaluation>& evals, const EvaluationStore& store) {
-  std::vector<std::vector<double>> u;
-  std::vector<double> y[2];
-  for (const auto& e : evals) {
-    u.push_back(store.to_u(e.x));
-    for (int a = 0; a < 2; ++a) y[a].push_back(e.mean[a]);
-  }
   Surfaces s;
-  for (int a = 0; a < 2; ++a) s.angle[a].fit(u, y[a]);
+  for (int a = 0; a < 2; ++a) {
+    std::vector<std::vector<double>> u;
+    std::vector<double> y;
+    for (const auto& e : evals)
+      if (std::isfinite(e.mean[a])) {
+        u.push_back(store.to_u(e.x));
+        y.push_back(e.mean[a]);
+      }
+    s.angle[a].fit(u, y);
+  }
   return s;
 }
 
@@ -148,13 +152,14 @@ std::vector<double> propose(const Surfaces& surfaces, const EvaluationStore& sto
   return best;
 }
 
+}  // namespace
+
 bool within_tolerance(const CalibrateSettings& s, const Evaluation& e) {
   for (int a = 0; a < 2; ++a)
-    if (std::abs(e.mean[a] - s.targets[a].angle_deg) > s.tolerance_rel * std::abs(s.targets[a].angle_deg)) return false;
+    if (!(std::abs(e.mean[a] - s.targets[a].angle_deg) <= s.tolerance_rel * std::abs(s.targets[a].angle_deg)))
+      return false;  // also an unmeasurable (NaN) angle
   return true;
 }
-
-}  // namespace
 
 void run_surrogate(EvaluationStore& store, CalibrateResult& r) {
   const auto& s = store.settings();

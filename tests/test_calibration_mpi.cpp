@@ -33,19 +33,21 @@ int run(const std::string& command) {
 
 using pbtest::read_text;
 
-// The quick calibration, shrunk: 2 x 1 grid plus the start point as the first batch (3 points),
-// then one surrogate proposal that depends on all three results; seeds 1 and 2, so that one point
-// of the first batch and the last evaluation are split between the ranks.
+// The quick calibration, shrunk: the Newton design (the start point and a step along each
+// parameter) as the first batch (3 points), then one Newton step that depends on all three
+// results; seeds 1 and 2, so that one point of the first batch and the last evaluation are split
+// between the ranks.
 std::string calibrate_command(const fs::path& out) {
   const std::string src = POWDERBED_SOURCE_DIR;
   std::string cmd = std::string(POWDERBED_BINARY) + " calibrate " + src + "/data/quick/calibrate.yaml --out " +
                     out.string() + " --threads 1 --parallel 1";
-  for (const char* set : {"seeds=[1,2]", "grid.points=[2,1]", "search.max_evaluations=1",
+  for (const char* set : {"seeds=[1,2]", "strategy=newton", "search.max_evaluations=1",
                           "experiments.repose.set=[base.diameter=0.2e-3,settle.max_time=0.003,"
                           "settle.rest_window=0.5e-3,settle.rest_energy_per_particle=1.0e-15,extractor.angle=height]",
                           "experiments.slip.set=[layer.thickness_diameters=2,layer.length_diameters=6,"
                           "layer.width_diameters=6,settle.max_time=0.002,settle.rest_window=0.5e-3,"
-                          "onset.bisection.tolerance_deg=20,onset.bisection.hold_time=0.6e-3]"})
+                          "onset.creep_onset.enabled=false,onset.uniform_slip.approach_rate_deg_per_s=0,"
+                          "onset.uniform_slip.rate_deg_per_s=2000]"})
     cmd += std::string(" --set '") + set + "'";
   return cmd;
 }

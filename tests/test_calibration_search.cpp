@@ -2,6 +2,9 @@
 // mu_s = 0.7, k = 9e4 J/m3): strategies, resume, parallel evaluations, uncertainty, bad configs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
+
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -35,6 +38,10 @@ CalibrateSettings analytic_settings(Strategy strategy) {
   s.tolerance_rel = 1e-3;
   s.experiment_hash = "analytic";
   return s;
+}
+
+double s_target(const CalibrateResult&, int angle) {
+  return analytic_settings(Strategy::surrogate).targets[angle].angle_deg;
 }
 
 fs::path temp_dir(const std::string& name) {
@@ -160,6 +167,112 @@ TEST(CalibrationSearch, UncertaintyFollowsTheLinearModel) {
   const auto r = calibrate(s, linear, "");
   EXPECT_NEAR(r.parameters[0].std, 2.0 / 20.0, 1e-6);
   EXPECT_NEAR(r.parameters[1].std, 0.5 / 10.0, 1e-6);
+}
+
+TEST(CalibrationSearch, NewtonFromAFarStartInFewEvaluations) {
+  auto s = analytic_settings(Strategy::newton);
+  s.initial_grid = false;
+  s.parameters[0].start = 0.3;
+  s.parameters[1].start = 2e4;
+  const auto r = calibrate(s, model, "");
+  EXPECT_TRUE(r.converged) << r.stop_reason;
+  EXPECT_NEAR(r.parameters[0].value, 0.7, 0.01);
+  EXPECT_NEAR(r.parameters[1].value, 9e4, 2e3);
+  // The start, one step along each parameter, then Newton steps on a mildly nonlinear model.
+  EXPECT_LE(r.evaluations.size(), 8u);
+  EXPECT_EQ(r.evaluations[0].phase, "design");
+  EXPECT_TRUE(r.determined);
+  EXPECT_EQ(r.jacobian_source.rfind("local linear model", 0), 0u) << r.jacobian_source;
+}
+
+// An angle an experiment cannot measure (NaN) is a poor point: the search goes on around it and
+// the evaluation records it as not measured.
+TEST(CalibrationSearch, AnUnmeasurableAngleIsAPoorPointNotAStop) {
+  const AnglesFn flat_corner = [](const std::vector<double>& x, std::uint64_t seed) -> std::array<double, 2> {
+    auto a = model(x, seed);
+    if (x[0] < 0.2 && x[1] < 5e4) a[0] = std::numeric_limits<double>::quiet_NaN();  // a pile too flat to read
+    return a;
+  };
+  const fs::path out = temp_dir("unmeasurable");
+  const auto r = calibrate(analytic_settings(Strategy::surrogate), flat_corner, out.string());
+  EXPECT_TRUE(r.converged) << r.stop_reason;
+  EXPECT_NEAR(r.parameters[0].value, 0.7, 0.02);
+  const auto& corner = r.evaluations[0];  // the grid's first point: (0.1, 0)
+  ASSERT_EQ(corner.x[0], 0.1);
+  ASSERT_EQ(corner.x[1], 0.0);
+  EXPECT_TRUE(std::isnan(corner.mean[0]));
+  EXPECT_EQ(corner.measured[0], 0u);
+  EXPECT_EQ(corner.measured[1], 2u);
+  // The unmeasurable repose counts as a relative error of -1.
+  EXPECT_NEAR(corner.objective, 1.0 + std::pow((corner.mean[1] - s_target(r, 1)) / s_target(r, 1), 2), 1e-12);
+  // Stored as null and read back as not measured on a rerun.
+  const auto again = calibrate(analytic_settings(Strategy::surrogate), flat_corner, out.string());
+  EXPECT_EQ(again.computed, 0);
+  EXPECT_TRUE(std::isnan(again.evaluations[0].mean[0]));
+  fs::remove_all(out);
+}
+
+// The slipping angle depends on k alone here: the notes say that it does not respond to mu_s,
+// and mu_s is pinned by the repose angle with k taken from the slip.
+TEST(CalibrationSearch, NotesSayWhichTargetPinsWhichParameter) {
+  const AnglesFn slip_by_k = [](const std::vector<double>& x, std::uint64_t) -> std::array<double, 2> {
+    return {15.0 + 10.0 * x[0] + 3.0 * x[1] / 1e5, 20.0 + 15.0 * x[1] / 1e5};
+  };
+  auto s = analytic_settings(Strategy::grid);
+  s.seeds = {1};
+  s.targets[0].angle_deg = 15.0 + 10.0 * 0.5 + 3.0;
+  s.targets[1].angle_deg = 35.0;
+  const auto r = calibrate(s, slip_by_k, "");
+  ASSERT_TRUE(r.determined);
+  ASSERT_EQ(r.determined_by.size(), 2u);
+  EXPECT_EQ(r.determined_by[1], (std::vector<std::string>{"slip"}));  // k from the slip alone
+  EXPECT_EQ(r.determined_by[0].front(), "repose");
+  const auto has = [&](const std::string& text) {
+    return std::any_of(r.notes.begin(), r.notes.end(), [&](const std::string& n) { return n.find(text) != std::string::npos; });
+  };
+  EXPECT_TRUE(has("the slip angle does not respond to sliding_friction")) << ::testing::PrintToString(r.notes);
+  EXPECT_FALSE(has("the repose angle does not respond"));
+  // k = 1e5 is the grid's middle, mu_s 0.55 too: no bound note.
+  EXPECT_FALSE(has("bound"));
+}
+
+TEST(CalibrationSearch, AParameterAtItsBoundIsFlagged) {
+  auto s = analytic_settings(Strategy::newton);
+  s.initial_grid = false;
+  s.targets[1].angle_deg = 75.0;  // above the 69 deg the model reaches at the bounds' corner
+  s.max_evaluations = 10;
+  const auto r = calibrate(s, model, "");
+  EXPECT_FALSE(r.converged);
+  const auto has = [&](const std::string& text) {
+    return std::any_of(r.notes.begin(), r.notes.end(), [&](const std::string& n) { return n.find(text) != std::string::npos; });
+  };
+  EXPECT_TRUE(has("bound")) << ::testing::PrintToString(r.notes);
+  EXPECT_TRUE(has("did not converge")) << ::testing::PrintToString(r.notes);
+}
+
+// Three free parameters and two targets: a curve of solutions, each point meeting both targets.
+TEST(CalibrationSearch, MoreParametersThanTargetsGiveAFamilyOfSolutions) {
+  const AnglesFn three = [](const std::vector<double>& x, std::uint64_t) -> std::array<double, 2> {
+    return {18.0 + 10.0 * x[0] + 5.0 * x[1] / 1e5 + 8.0 * x[2], 20.0 + 2.0 * x[0] + 20.0 * x[1] / 1e5 + 10.0 * x[2]};
+  };
+  auto s = analytic_settings(Strategy::surrogate);
+  s.parameters.push_back({"rolling_friction", 0.0, 0.5});
+  s.grid_points = {3, 3, 3};
+  s.seeds = {1};
+  s.targets[0].angle_deg = 18.0 + 7.0 + 4.5 + 1.2;
+  s.targets[1].angle_deg = 20.0 + 1.4 + 18.0 + 1.5;
+  s.tolerance_rel = 1e-4;
+  const auto r = calibrate(s, three, "");
+  EXPECT_FALSE(r.determined);
+  ASSERT_GE(r.solution_family.size(), 5u);
+  for (const auto& x : r.solution_family) {
+    const auto a = three(x, 1);
+    EXPECT_NEAR(a[0], s.targets[0].angle_deg, 0.01);
+    EXPECT_NEAR(a[1], s.targets[1].angle_deg, 0.01);
+  }
+  const auto& first = r.solution_family.front();
+  const auto& last = r.solution_family.back();
+  EXPECT_GT(std::abs(last[2] - first[2]), 0.1);  // it spans a good part of mu_r's range
 }
 
 namespace {

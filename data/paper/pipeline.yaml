@@ -5,7 +5,7 @@
 #
 #   powderbed pipeline data/paper/pipeline.yaml --out results/pipeline-paper
 description: >-
-  The paper's calibration (surrogate search from a 3 x 3 design, two seeds) and spreading study
+  The paper's calibration (Newton search from the far start mu_s 0.3, k 2e4, two seeds) and spreading study
   (20 and 100 mm/s, layer gap 100 um, three seeds) at full scale.
 
 calibration:
