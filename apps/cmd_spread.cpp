@@ -54,6 +54,8 @@ void run_spread(const SpreadOptions& opts) {
     throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory", "an existing file");
   if (!opts.quiet && !config.timestep.warning.empty())
     std::fprintf(stderr, "powderbed: warning: %s\n", config.timestep.warning.c_str());
+  // The calibration's warnings go with its set, on every run that uses it.
+  for (const auto& w : config.calibration_warnings) std::fprintf(stderr, "powderbed: warning: %s\n", w.c_str());
   if (opts.aggregate_only) {
     // Summarise what is there (e.g. cases run by several processes or machines into one DIR).
     if (!fs::is_directory(opts.out))

@@ -118,6 +118,7 @@ json write_spread_summary(const SpreadConfig& cfg, const std::string& out_dir) {
   summary["config_file"] = cfg.file;
   summary["calibration"] = cfg.calibration_source;
   summary["calibration_parameters"] = cfg.calibration_keys;
+  summary["calibration_warnings"] = cfg.calibration_warnings;
   summary["powderbed_version"] = version();
   summary["git_revision"] = git_revision();
   summary["config"] = cfg.resolved_yaml;

@@ -185,7 +185,8 @@ SpreadingGeometry SpreadConfig::geometry_for(const SpreadCase& c) const {
   return g;
 }
 
-std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::string& dir) {
+std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::string& dir,
+                                           std::vector<std::string>* warnings) {
   const std::string path = (std::filesystem::path(dir) / "summary.json").string();
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(Location{path, "--calibration", 0}, "cannot open the calibration summary");
@@ -228,6 +229,15 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
   };
   apply("parameters");
   apply("fixed_parameters");
+  // What the calibration warned of (a parameter at a bound, a target not met, no convergence)
+  // travels with the set it fitted.
+  if (warnings) {
+    if (j.contains("converged") && j["converged"].is_boolean() && !j["converged"].get<bool>())
+      warnings->push_back("the calibration did not converge: the fitted set does not meet its targets within tolerance");
+    if (j.contains("notes") && j["notes"].is_array())
+      for (const auto& n : j["notes"])
+        if (n.is_string()) warnings->push_back("calibration: " + n.get<std::string>());
+  }
   return keys;
 }
 
@@ -410,15 +420,16 @@ SpreadConfig load_spread_config(const std::string& path, const std::vector<std::
                                 const std::string& calibration_dir) {
   io::YamlDocument doc = io::load_yaml_file(path);
   io::apply_overrides(doc, overrides);
-  std::vector<std::string> keys;
+  std::vector<std::string> keys, warnings;
   std::string source;
   if (!calibration_dir.empty()) {
-    keys = apply_calibration(doc, calibration_dir);
+    keys = apply_calibration(doc, calibration_dir, &warnings);
     source = (std::filesystem::path(calibration_dir) / "summary.json").string();
   }
   SpreadConfig c = parse_spread_config(doc);
   c.calibration_source = source;
   c.calibration_keys = keys;
+  c.calibration_warnings = warnings;
   return c;
 }
 

@@ -52,6 +52,7 @@ struct SpreadConfig {
   std::string file;
   std::string calibration_source;             // DIR/summary.json whose parameters were applied, or ""
   std::vector<std::string> calibration_keys;  // the parameters taken from it
+  std::vector<std::string> calibration_warnings;  // its notes, and whether it did not converge
   std::string resolved_yaml;                  // the config after --set and --calibration (rerun it)
   std::string case_yaml;                      // resolved_yaml without `sweep` and `description`: what a
                                               // case's result depends on besides (speed, gap, seed)
@@ -100,6 +101,8 @@ SpreadConfig load_spread_config(const std::string& path, const std::vector<std::
 SpreadConfig parse_spread_config(const io::YamlDocument& doc);
 
 // Applies DIR/summary.json's parameters to materials.powder of `doc`; returns the keys applied.
-std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::string& calibration_dir);
+// `warnings` (optional) receives the calibration's notes and whether it failed to converge.
+std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::string& calibration_dir,
+                                           std::vector<std::string>* warnings = nullptr);
 
 }  // namespace pb::studies

@@ -197,6 +197,14 @@ TEST(SpreadConfig, CalibrationParametersSetThePowderAndTheWallsThatShareIt) {
   const SpreadConfig with_fixed = load_spread_config((dir / "micro.yaml").string(), {}, dir.string());
   EXPECT_DOUBLE_EQ(with_fixed.powder.rolling_friction, 0.07);
   EXPECT_DOUBLE_EQ(with_fixed.powder.sliding_friction, 0.45);
+  EXPECT_TRUE(with_fixed.calibration_warnings.empty());
+  // The calibration's warnings travel with its set.
+  write_text(dir / "summary.json", R"j({"parameters": {"sliding_friction": {"value": 0.1}}, "converged": false,
+      "notes": ["sliding_friction ended at its lower bound (0.1 in [0.1, 1])"]})j");
+  const SpreadConfig warned = load_spread_config((dir / "micro.yaml").string(), {}, dir.string());
+  ASSERT_EQ(warned.calibration_warnings.size(), 2u);
+  EXPECT_NE(warned.calibration_warnings[0].find("did not converge"), std::string::npos);
+  EXPECT_NE(warned.calibration_warnings[1].find("lower bound"), std::string::npos);
   write_text(dir / "summary.json", R"({"parameters": {"sliding_friction": {"std": 0.02}}})");
   EXPECT_THROW(load_spread_config((dir / "micro.yaml").string(), {}, dir.string()), pb::io::InputError);
 
