@@ -1,9 +1,14 @@
 """The calibration part of `powderbed report` (report.py): from a `powderbed calibrate` folder
-(DIR/summary.json and DIR/evaluations/NNNN.json) the response surfaces of both angles over the two
-free parameters with the evaluated points, the targets and the optimum (as the paper's Fig. 3),
-the convergence of the search, and the tables of the fitted set.
+(DIR/summary.json and DIR/evaluations/NNNN.json) a short verdict with the calibration's notes, the
+response surfaces of both angles over the two free parameters with the evaluated points, the targets
+and the optimum (as the paper's Fig. 3), or the family of solutions when there are more free
+parameters than targets, the convergence of the search, and the tables of the fitted set.
+
+An angle that no seed could measure (a repose pile too flat for the fit, say) is null in the files:
+it is "not measurable" here, left out of that angle's surface and drawn as a black x.
 """
 import glob
+import itertools
 import json
 import os
 
@@ -13,16 +18,24 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.tri as mtri  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.transforms import Bbox  # noqa: E402
 
 ANGLES = ("repose", "slip")
-# Axis labels and display scales (files are SI; k reads better in kJ/m3).
-LABELS = {"sliding_friction": ("sliding friction mu_s", 1.0),
-          "rolling_friction": ("rolling friction mu_r", 1.0),
-          "cohesion_energy_density": ("cohesion energy density k [kJ/m3]", 1e-3),
+# Axis labels and display scales (files are SI; k reads better in kJ/m³).
+LABELS = {"sliding_friction": ("sliding friction $\\mu_\\mathrm{s}$", 1.0),
+          "rolling_friction": ("rolling friction $\\mu_\\mathrm{r}$", 1.0),
+          "cohesion_energy_density": ("cohesion energy density k [kJ/m³]", 1e-3),
           "restitution": ("restitution e", 1.0),
           "youngs_modulus": ("Young's modulus [GPa]", 1e-9)}
-UNITS = {"cohesion_energy_density": "J/m3", "youngs_modulus": "Pa", "density": "kg/m3"}
-PHASE_MARKERS = {"grid": "s", "design": "s", "surrogate": "o", "nlopt": "^"}
+UNITS = {"cohesion_energy_density": "J/m³", "youngs_modulus": "Pa", "density": "kg/m³"}
+PHASE_MARKERS = {"design": "s", "grid": "s", "start": "P", "newton": "D", "surrogate": "o", "nlopt": "^"}
+OTHER_PHASE_MARKER = "v"  # a phase this script does not know yet
+NOT_MEASURABLE = "not measurable"
+DEFAULT_TOLERANCE_REL = 0.04  # search.tolerance_rel when the config does not set it (calibrate.hpp)
+# No text under 9 pt in the figures.
+RC = {"font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "xtick.labelsize": 9, "ytick.labelsize": 9,
+      "legend.fontsize": 9, "figure.titlesize": 11}
+LABEL_PT = 9  # the point labels
 
 
 def label_of(name):
@@ -54,9 +67,70 @@ def load(d):
     return summary, evals
 
 
+def number(v):
+    """v as a float; None for null (not measurable), a missing value or NaN."""
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if np.isfinite(f) else None
+
+
+def angle(e, a):
+    """The evaluation's mean angle a in deg, None when no seed could measure it."""
+    return number(e.get(f"{a}_angle_deg"))
+
+
+def relative_error(summary, a, value):
+    t = summary["targets"][a]["angle_deg"]
+    return None if value is None else (value - t) / t
+
+
 def relative_errors(summary, e):
-    return [(e[f"{a}_angle_deg"] - summary["targets"][a]["angle_deg"]) / summary["targets"][a]["angle_deg"]
-            for a in ANGLES]
+    return [relative_error(summary, a, angle(e, a)) for a in ANGLES]
+
+
+def free_names(summary, evals):
+    return summary.get("parameter_names") or (evals[0]["parameter_names"] if evals else list(summary["parameters"]))
+
+
+def phase_markers(evals):
+    """[(phase, marker)] of the phases present, in the order of PHASE_MARKERS, then any other."""
+    present = []
+    for e in evals:
+        if e.get("phase", "") not in present:
+            present.append(e.get("phase", ""))
+    known = [p for p in PHASE_MARKERS if p in present]
+    return [(p, PHASE_MARKERS[p]) for p in known] + [(p, OTHER_PHASE_MARKER) for p in present if p not in known]
+
+
+def phase_label(phase):
+    return {"start": "start point", "": "evaluations"}.get(phase, f"{phase} evaluations")
+
+
+def solution_family(summary):
+    """The family of solutions as an array (points x parameters), or None when absent or empty."""
+    fam = summary.get("solution_family")
+    if not fam:
+        return None
+    try:
+        arr = np.array(fam, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    return arr if arr.ndim == 2 and len(arr) > 0 else None
+
+
+def legend_below(fig, axes, ncol_max=4, order=()):
+    """One legend under the figure with the entries of all panels (each label once), those named in
+    order first and in that order."""
+    seen = {}
+    for ax in np.ravel(axes):
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(lab, h)
+    labels = [lab for lab in order if lab in seen] + [lab for lab in seen if lab not in order]
+    if labels:
+        fig.legend([seen[lab] for lab in labels], labels, loc="lower center", ncol=min(len(labels), ncol_max))
+    return len(labels)
 
 
 # ---------------------------------------------------------------- response surfaces
@@ -82,6 +156,8 @@ def unique_points(u, v, y):
     keys = {}
     for ui, vi, yi in zip(u, v, y):
         keys.setdefault((round(ui, 6), round(vi, 6)), []).append(yi)
+    if not keys:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
     pts = np.array(list(keys.keys()))
     return pts[:, 0], pts[:, 1], np.array([np.mean(vals) for vals in keys.values()])
 
@@ -113,16 +189,29 @@ def interpolated_surface(u, v, y, gu, gv):
     return z if np.ma.count(z) > 0 else None
 
 
-def surfaces(u, v, angles, gu, gv):
-    """(description, {angle: values on the grid}), the same method for both angles."""
-    quad = {a: quadratic_surface(u, v, y, gu, gv) for a, y in angles.items()}
+def surfaces(data, gu, gv):
+    """data: {angle: (u, v, y)} of the evaluations that measured that angle. Returns (description,
+    {angle: values on the grid, or None when fewer than 3 distinct points measured it}), the same
+    method for both angles where possible; the description names exactly what is drawn."""
+    grids = {a: None for a in data}
+    ok = {a: d for a, d in data.items() if len(unique_points(*d)[2]) >= 3}
+    if not ok:
+        return "no surface", grids
+    quad = {a: quadratic_surface(*d, gu, gv) for a, d in ok.items()}
     if all(z is not None for z in quad.values()):
-        return "least-squares quadratic fit to the evaluations", quad
-    interp = {a: interpolated_surface(u, v, y, gu, gv) for a, y in angles.items()}
+        grids.update(quad)
+        return "least-squares quadratic fit to the evaluations", grids
+    interp = {a: interpolated_surface(*d, gu, gv) for a, d in ok.items()}
     if all(z is not None for z in interp.values()):
-        return "linear interpolation between the evaluations (Delaunay triangles)", interp
-    fits = {a: fit_surface(*unique_points(u, v, y)) for a, y in angles.items()}
-    return "least-squares fit to the evaluations", {a: f(gu, gv) for a, (_, f) in fits.items()}
+        grids.update(interp)
+        return "linear interpolation between the evaluations (Delaunay triangles, blank outside them)", grids
+    fits = {a: fit_surface(*unique_points(*d)) for a, d in ok.items()}
+    grids.update({a: f(gu, gv) for a, (_, f) in fits.items()})
+    kinds = {kind for kind, _ in fits.values()}
+    if len(kinds) == 1:
+        return f"least-squares {kinds.pop()} fit to the evaluations", grids
+    return ("least-squares fit to the evaluations (" +
+            ", ".join(f"{a}: {kind}" for a, (kind, _) in fits.items()) + ")"), grids
 
 
 def target_contours(ax, gx, gy, z, target, color, width):
@@ -133,10 +222,75 @@ def target_contours(ax, gx, gy, z, target, color, width):
             ax.contour(gx, gy, z, levels=[level], colors=color, linestyles=style, linewidths=w)
 
 
+def place_labels(ax, labels, obstacles):
+    """Annotates [(x, y, text)] (data coordinates) next to their points, each at the first of a few
+    offsets that overlaps least the labels already placed, the obstacles [(x, y, radius in px)]
+    (markers, the optimum's star) and the outside of the axes. Call after the layout is final."""
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    boxes = [Bbox.from_bounds(px - r, py - r, 2 * r, 2 * r)
+             for px, py, r in ((*ax.transData.transform((x, y)), r) for x, y, r in obstacles)]
+    offsets = [(6, 4, "left", "bottom"), (6, -4, "left", "top"), (-6, 4, "right", "bottom"),
+               (-6, -4, "right", "top"), (0, 8, "center", "bottom"), (0, -8, "center", "top"),
+               (12, 8, "left", "bottom"), (12, -8, "left", "top"), (-12, 8, "right", "bottom"),
+               (-12, -8, "right", "top"), (0, 16, "center", "bottom"), (0, -16, "center", "top")]
+
+    def overlap(a, b):
+        w = min(a.x1, b.x1) - max(a.x0, b.x0)
+        h = min(a.y1, b.y1) - max(a.y0, b.y0)
+        return w * h if w > 0 and h > 0 else 0.0
+
+    for x, y, text in labels:
+        best = None
+        for k, (dx, dy, ha, va) in enumerate(offsets):
+            ann = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy), ha=ha, va=va,
+                              fontsize=LABEL_PT, annotation_clip=False, zorder=6)
+            bb = ann.get_window_extent(renderer).expanded(1.05, 1.1)
+            outside = bb.width * bb.height - overlap(bb, frame)
+            score = sum(overlap(bb, o) for o in boxes) + 3 * outside + 0.5 * k  # prefer the first offsets
+            ann.remove()
+            if best is None or score < best[0]:
+                best = (score, dx, dy, ha, va, bb)
+            if score < 1:
+                break
+        _, dx, dy, ha, va, bb = best
+        ann = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy), ha=ha, va=va,
+                          fontsize=LABEL_PT, annotation_clip=False, zorder=6)
+        ann.set_bbox(dict(boxstyle="square,pad=0.05", fc="white", ec="none", alpha=0.55))
+        boxes.append(bb)
+
+
+def point_labels(evals, u, v, a):
+    """One label per cluster of evaluations closer than 3 % of the box: "i,j: angle(s)", "—" for
+    an angle that none of them could measure."""
+    clusters = []
+    for e, ui, vi in zip(evals, u, v):
+        for c in clusters:
+            if abs(c[0] - ui) < 0.03 and abs(c[1] - vi) < 0.03:
+                c[2].append(e)
+                break
+        else:
+            clusters.append((ui, vi, [e]))
+    out = []
+    for ui, vi, es in clusters:
+        values = [angle(e, a) for e in es if angle(e, a) is not None]
+        if not values:
+            text = "—"
+        elif max(values) - min(values) < 0.05:
+            text = f"{min(values):.1f}"
+        else:
+            text = f"{min(values):.1f}-{max(values):.1f}"
+        out.append((ui, vi, ",".join(str(e["index"]) for e in es) + ": " + text))
+    return out
+
+
 def draw_surfaces(summary, evals, out_png):
-    """Filled contours of the fitted angle over the two free parameters, its target as a black
-    contour (dashed: +- its uncertainty), the other angle's target in green (where both meet is
-    the solution), the evaluations numbered, the optimum as a red star."""
+    """Filled contours of the fitted angle over the two free parameters (from the evaluations that
+    measured it), its target as a black contour (dashed: +- its uncertainty), the other angle's
+    target in green (where both meet is the solution), the evaluations numbered, those that could
+    not measure the angle as black x, the optimum as a red star. Returns (method, [angles without
+    a surface], whether the family of solutions is drawn)."""
     names = evals[0]["parameter_names"]
     bounds = [(summary["parameters"][n]["lower"], summary["parameters"][n]["upper"]) for n in names]
     (l0, s0), (l1, s1) = label_of(names[0]), label_of(names[1])
@@ -148,149 +302,298 @@ def draw_surfaces(summary, evals, out_png):
     gy = (bounds[1][0] + gv * (bounds[1][1] - bounds[1][0])) * s1
     pad_x, pad_y = 0.04 * (gx.max() - gx.min()), 0.04 * (gy.max() - gy.min())
     best = [summary["parameters"][n]["value"] for n in names]
-    method, grids = surfaces(u, v, {a: np.array([e[f"{a}_angle_deg"] for e in evals]) for a in ANGLES}, gu, gv)
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.6))
-    for ax, a in zip(axes, ANGLES):
-        other = ANGLES[1 - ANGLES.index(a)]
-        z = grids[a]
-        cf = ax.contourf(gx, gy, z, levels=15, cmap="coolwarm")
-        fig.colorbar(cf, ax=ax, label=f"angle of {a} [deg]")
-        target_contours(ax, gx, gy, z, summary["targets"][a], "k", 1.8)
-        target_contours(ax, gx, gy, grids[other], summary["targets"][other], "limegreen", 1.4)
-        for phase, marker in PHASE_MARKERS.items():
-            sel = [i for i, e in enumerate(evals) if e.get("phase") == phase]
-            if sel:
-                ax.scatter(x[sel, 0] * s0, x[sel, 1] * s1, c="w", edgecolors="k", marker=marker, s=40,
-                           label=f"{phase} evaluations", zorder=3, clip_on=False)
-        for ui, vi, text in point_labels(evals, u, v, a):
-            right = ui > 0.85  # labels of points on the right edge go to their left
-            xi = (bounds[0][0] + ui * (bounds[0][1] - bounds[0][0])) * s0
-            yi = (bounds[1][0] + vi * (bounds[1][1] - bounds[1][0])) * s1
-            ax.annotate(text, (xi, yi), textcoords="offset points", xytext=(-5 if right else 5, -10 if vi > 0.9 else 4),
-                        ha="right" if right else "left", fontsize=7, annotation_clip=False, zorder=5)
-        ax.scatter([best[0] * s0], [best[1] * s1], marker="*", s=260, c="red", edgecolors="k", zorder=4,
-                   label="optimum (best evaluation)", clip_on=False)
-        ax.set(xlabel=l0, ylabel=l1, xlim=(gx.min() - pad_x, gx.max() + pad_x),
-               ylim=(gy.min() - pad_y, gy.max() + pad_y))
-        t, o = summary["targets"][a], summary["targets"][other]
-        ax.set_title(f"Angle of {a}: target {t['angle_deg']:g} +- {t['uncertainty_deg']:g} deg (black);\n"
-                     f"green: target of the {other} angle, {o['angle_deg']:g} deg", fontsize=10)
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    fig.savefig(out_png, dpi=100)
-    plt.close(fig)
-    return method
-
-
-def point_labels(evals, u, v, angle):
-    """One label per cluster of evaluations closer than 3 % of the box: "i,j: angle(s)"."""
-    clusters = []
-    for e, ui, vi in zip(evals, u, v):
-        for c in clusters:
-            if abs(c[0] - ui) < 0.03 and abs(c[1] - vi) < 0.03:
-                c[2].append(e)
-                break
-        else:
-            clusters.append((ui, vi, [e]))
-    out = []
-    for ui, vi, es in clusters:
-        values = [e[f"{angle}_angle_deg"] for e in es]
-        text = f"{min(values):.1f}" if max(values) - min(values) < 0.05 else f"{min(values):.1f}-{max(values):.1f}"
-        out.append((ui, vi, ",".join(str(e["index"]) for e in es) + ": " + text))
-    return out
+    measured = {a: np.array([angle(e, a) is not None for e in evals]) for a in ANGLES}
+    data = {a: (u[measured[a]], v[measured[a]], np.array([angle(e, a) for e in evals if angle(e, a) is not None]))
+            for a in ANGLES}
+    method, grids = surfaces(data, gu, gv)
+    family = solution_family(summary)
+    if family is not None and family.shape[1] != 2:
+        family = None
+    with plt.rc_context(RC):
+        fig, axes = plt.subplots(1, 2, figsize=(13, 6.2))
+        pending = []  # (axes, labels, obstacles), placed once the layout is final
+        for ax, a in zip(axes, ANGLES):
+            other = ANGLES[1 - ANGLES.index(a)]
+            z = grids[a]
+            if z is not None:
+                cf = ax.contourf(gx, gy, z, levels=15, cmap="coolwarm")
+                fig.colorbar(cf, ax=ax, label=f"angle of {a} [deg]")
+                target_contours(ax, gx, gy, z, summary["targets"][a], "k", 1.8)
+            else:  # the colour bar's room kept, so that both panels have the same size
+                fig.colorbar(plt.cm.ScalarMappable(cmap="coolwarm"), ax=ax).ax.set_visible(False)
+            if grids[other] is not None:
+                target_contours(ax, gx, gy, grids[other], summary["targets"][other], "limegreen", 1.4)
+            if family is not None:
+                ax.plot(family[:, 0] * s0, family[:, 1] * s1, "-", color="magenta", lw=2, zorder=2,
+                        label="family of solutions (model)")
+            obstacles = []
+            for phase, marker in phase_markers(evals):
+                sel = [i for i, e in enumerate(evals) if e.get("phase", "") == phase and measured[a][i]]
+                if sel:
+                    ax.scatter(x[sel, 0] * s0, x[sel, 1] * s1, c="w", edgecolors="k", marker=marker, s=40,
+                               label=phase_label(phase), zorder=3, clip_on=False)
+            lost = np.flatnonzero(~measured[a])
+            if len(lost):
+                ax.scatter(x[lost, 0] * s0, x[lost, 1] * s1, c="k", marker="x", s=60, linewidths=2,
+                           label="angle not measurable", zorder=3, clip_on=False)
+            obstacles += [(xi * s0, yi * s1, 5) for xi, yi in x]
+            ax.scatter([best[0] * s0], [best[1] * s1], marker="*", s=260, c="red", edgecolors="k", zorder=4,
+                       label="optimum (best evaluation)", clip_on=False)
+            obstacles.append((best[0] * s0, best[1] * s1, 12))
+            ax.set(xlabel=l0, ylabel=l1, xlim=(gx.min() - pad_x, gx.max() + pad_x),
+                   ylim=(gy.min() - pad_y, gy.max() + pad_y))
+            t, o = summary["targets"][a], summary["targets"][other]
+            ax.set_title(f"Angle of {a}: target {t['angle_deg']:g} ± {t['uncertainty_deg']:g} deg (black);\n"
+                         f"green: target of the {other} angle, {o['angle_deg']:g} deg" +
+                         ("" if z is not None else f"\nno surface: fewer than three evaluations measured the {a} angle"))
+            labels = [((bounds[0][0] + ui * (bounds[0][1] - bounds[0][0])) * s0,
+                       (bounds[1][0] + vi * (bounds[1][1] - bounds[1][0])) * s1, text)
+                      for ui, vi, text in point_labels(evals, u, v, a)]
+            pending.append((ax, labels, obstacles))
+        order = [phase_label(p) for p, _ in phase_markers(evals)] + [
+            "family of solutions (model)", "angle not measurable", "optimum (best evaluation)"]
+        n = legend_below(fig, axes, ncol_max=6, order=order)
+        fig.tight_layout(rect=(0, 0.05 if n <= 6 else 0.09, 1, 1))
+        for ax, labels, obstacles in pending:  # after the layout: overlaps measured where they are drawn
+            place_labels(ax, labels, obstacles)
+        fig.savefig(out_png, dpi=100)
+        plt.close(fig)
+    return method, [a for a in ANGLES if grids[a] is None], family is not None
 
 
 def draw_curves(summary, evals, out_png):
-    """One free parameter: both angles against it, with the targets and the optimum."""
+    """One free parameter: both angles against it, with the targets and the optimum; evaluations
+    that could not measure an angle as black x on the bottom of its panel."""
     name = evals[0]["parameter_names"][0]
     label, scale = label_of(name)
     x = np.array([e["parameters"][0] for e in evals]) * scale
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
-    for ax, a in zip(axes, ANGLES):
-        y = np.array([e[f"{a}_angle_deg"] for e in evals])
-        order = np.argsort(x)
-        ax.plot(x[order], y[order], "o-", color="C0", label="evaluations")
-        ax.axhline(summary["targets"][a]["angle_deg"], color="k", label="target")
-        ax.axvline(summary["parameters"][name]["value"] * scale, color="red", ls="--", label="optimum")
-        ax.set(xlabel=label, ylabel=f"angle of {a} [deg]", title=f"Angle of {a}")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=100)
-    plt.close(fig)
+    with plt.rc_context(RC):
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
+        for ax, a in zip(axes, ANGLES):
+            y = np.array([np.nan if angle(e, a) is None else angle(e, a) for e in evals])
+            m = np.isfinite(y)
+            order = np.argsort(x[m])
+            ax.plot(x[m][order], y[m][order], "o-", color="C0", label="evaluations")
+            if (~m).any():
+                ax.plot(x[~m], np.full((~m).sum(), 0.03), "x", color="k", ms=8, mew=2, clip_on=False,
+                        transform=ax.get_xaxis_transform(), label="angle not measurable")
+            ax.axhline(summary["targets"][a]["angle_deg"], color="k", label="target")
+            ax.axvline(summary["parameters"][name]["value"] * scale, color="red", ls="--", label="optimum")
+            ax.set(xlabel=label, ylabel=f"angle of {a} [deg]", title=f"Angle of {a}")
+            ax.legend()
+        fig.tight_layout()
+        fig.savefig(out_png, dpi=100)
+        plt.close(fig)
     return ["evaluations"]
+
+
+def draw_family(summary, evals, out_png):
+    """More free parameters than targets: the family of solutions (the parameter sets where the
+    model meets both targets) as a line in every pairwise projection, the evaluations as points,
+    the best point as a red star."""
+    names = free_names(summary, evals)
+    family = solution_family(summary)
+    x = np.array([e["parameters"] for e in evals], dtype=float)
+    best = [summary["parameters"][n]["value"] for n in names]
+    lost = np.array([any(angle(e, a) is None for a in ANGLES) for e in evals])
+    pairs = list(itertools.combinations(range(len(names)), 2))
+    cols = min(3, len(pairs))
+    rows = (len(pairs) + cols - 1) // cols
+    with plt.rc_context(RC):
+        fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.8 * rows + 0.6), squeeze=False)
+        for ax, (i, j) in zip(axes.flat, pairs):
+            (li, si), (lj, sj) = label_of(names[i]), label_of(names[j])
+            ax.plot(family[:, i] * si, family[:, j] * sj, "-", color="magenta", lw=2.2, zorder=2,
+                    label="family of solutions (model meets both targets)")
+            ax.plot(family[[0, -1], i] * si, family[[0, -1], j] * sj, "o", color="magenta", ms=4, zorder=2)
+            for phase, marker in phase_markers(evals):
+                sel = [k for k, e in enumerate(evals) if e.get("phase", "") == phase and not lost[k]]
+                if sel:
+                    ax.scatter(x[sel, i] * si, x[sel, j] * sj, c="w", edgecolors="k", marker=marker, s=40,
+                               label=phase_label(phase), zorder=3, clip_on=False)
+            if lost.any():
+                ax.scatter(x[lost, i] * si, x[lost, j] * sj, c="k", marker="x", s=60, linewidths=2,
+                           label="an angle not measurable", zorder=3, clip_on=False)
+            ax.scatter([best[i] * si], [best[j] * sj], marker="*", s=260, c="red", edgecolors="k", zorder=4,
+                       label="optimum (best evaluation)", clip_on=False)
+            (lo_i, hi_i), (lo_j, hi_j) = [(summary["parameters"][names[k]]["lower"] * s,
+                                           summary["parameters"][names[k]]["upper"] * s)
+                                          for k, s in ((i, si), (j, sj))]
+            pi, pj = 0.04 * (hi_i - lo_i), 0.04 * (hi_j - lo_j)
+            ax.set(xlabel=li, ylabel=lj, xlim=(lo_i - pi, hi_i + pi), ylim=(lo_j - pj, hi_j + pj))
+            ax.grid(color="0.9", lw=0.6)
+        for ax in axes.flat[len(pairs):]:
+            ax.set_visible(False)
+        fig.suptitle("Family of solutions: the parameter values that meet both targets according to the model, "
+                     "in pairwise projections")
+        n = legend_below(fig, axes, ncol_max=3, order=["family of solutions (model meets both targets)"] + [
+            phase_label(p) for p, _ in phase_markers(evals)] + ["an angle not measurable", "optimum (best evaluation)"])
+        fig.tight_layout(rect=(0, 0.06 if n <= 3 else 0.11, 1, 1))
+        fig.savefig(out_png, dpi=100)
+        plt.close(fig)
 
 
 # ---------------------------------------------------------------- convergence
 
 def tolerance_rel(summary):
+    """search.tolerance_rel of the calibration's config, DEFAULT_TOLERANCE_REL when it sets none
+    (or python3-yaml is missing)."""
     try:
         import yaml
         return float(yaml.safe_load(summary["config"])["search"]["tolerance_rel"])
-    except Exception:  # no python3-yaml, or the config has no such key: no line drawn
-        return None
+    except Exception:
+        return DEFAULT_TOLERANCE_REL
 
 
 def draw_convergence(summary, evals, out_png):
     n = np.array([e["index"] for e in evals])
-    obj = np.array([e["objective"] for e in evals])
-    err = np.array([relative_errors(summary, e) for e in evals]) * 100
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.2))
-    ax0.semilogy(n, np.maximum(obj, 1e-12), "o", color="C0", label="objective of the evaluation")
-    ax0.semilogy(n, np.maximum(np.minimum.accumulate(obj), 1e-12), "-", color="C3", label="best so far")
-    ax0.set(xlabel="evaluation number", ylabel="objective (weighted sum of squared relative errors)",
-            title="Convergence of the search")
-    for a, color in zip(ANGLES, ("C0", "C1")):
-        k = ANGLES.index(a)
-        ax1.plot(n, np.abs(err[:, k]), "o-", color=color, label=f"|relative error| of {a}")
-    tol = tolerance_rel(summary)
-    if tol is not None:
+    obj = np.array([np.nan if number(e.get("objective")) is None else number(e.get("objective")) for e in evals])
+    err = np.array([[np.nan if r is None else r for r in relative_errors(summary, e)] for e in evals]) * 100
+    with plt.rc_context(RC):
+        fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 5.2))
+        ax0.semilogy(n, np.maximum(obj, 1e-12), "o", color="C0", label="objective of the evaluation")
+        ax0.semilogy(n, np.maximum(np.fmin.accumulate(obj), 1e-12), "-", color="C3", label="best so far")
+        ax0.set(xlabel="evaluation number", ylabel="objective\n(weighted sum of squared relative errors)",
+                title="Convergence of the search")
+        any_measured = False
+        for k, (a, color) in enumerate(zip(ANGLES, ("C0", "C1"))):
+            m = np.isfinite(err[:, k])
+            if m.any():
+                any_measured = True
+                ax1.plot(n[m], np.maximum(np.abs(err[m, k]), 1e-3), "o-", color=color, label=f"|relative error| of {a}")
+            if (~m).any():  # on the top edge: no error to plot
+                ax1.plot(n[~m], np.full((~m).sum(), 0.96 - 0.05 * k), "x", color=color, ms=8, mew=2,
+                         transform=ax1.get_xaxis_transform(), clip_on=False, label=f"{a} {NOT_MEASURABLE}")
+        tol = tolerance_rel(summary)
         ax1.axhline(tol * 100, color="k", ls="--", lw=0.8, label=f"tolerance {tol * 100:g} %")
-    ax1.set(xlabel="evaluation number", ylabel="|angle - target| / target [%]", title="Relative errors")
-    ax1.set_yscale("log")
-    best = summary.get("best_evaluation")
-    for ax in (ax0, ax1):
-        for phase_change in [e["index"] for p, e in zip(evals, evals[1:]) if p.get("phase") != e.get("phase")]:
-            ax.axvline(phase_change - 0.5, color="0.7", lw=0.8)
-        if best is not None:
-            ax.axvline(best, color="red", ls=":", lw=1, label="best evaluation")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=100)
-    plt.close(fig)
+        ax1.set(xlabel="evaluation number", ylabel="|angle - target| / target [%]", title="Relative errors")
+        if any_measured:
+            ax1.set_yscale("log")
+            if np.isnan(err).any():  # a band on top, free of data, for the x of the unmeasurable angles
+                lo, hi = ax1.get_ylim()
+                ax1.set_ylim(lo, hi * (hi / lo) ** 0.2)
+        best = summary.get("best_evaluation")
+        for ax in (ax0, ax1):
+            for phase_change in [e["index"] for p, e in zip(evals, evals[1:]) if p.get("phase") != e.get("phase")]:
+                ax.axvline(phase_change - 0.5, color="0.7", lw=0.8)
+            if best is not None:
+                ax.axvline(best, color="red", ls=":", lw=1, label="best evaluation")
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)  # off the data
+        fig.tight_layout()
+        fig.savefig(out_png, dpi=100)
+        plt.close(fig)
 
 
-# ---------------------------------------------------------------- tables
+# ---------------------------------------------------------------- verdict and tables
 
-def fmt(v, f="%.4g"):
-    return "n/a" if v is None else f % v
+def fmt(v, f="%.4g", none="n/a"):
+    v = number(v) if v is not None else None
+    return none if v is None else f % v
+
+
+def with_unit(text, name):
+    unit = UNITS.get(name, "")
+    return f"{text} {unit}" if unit else text
+
+
+def determined_by(p):
+    if "determined_by" not in p:
+        return "n/a"
+    return " + ".join(p["determined_by"]) if p["determined_by"] else "not determined"
+
+
+def angle_cell(e, k, a):
+    """An evaluation's angle: the mean, the seeds that measured it when not all did, or "not measurable"."""
+    value = angle(e, a)
+    if value is None:
+        return NOT_MEASURABLE
+    measured, seeds = (e.get("seeds_measured") or [None, None])[k], len(e.get("seeds") or [])
+    return f"{value:.2f}" + (f" ({measured}/{seeds} seeds)" if measured is not None and measured < seeds else "")
+
+
+def predicted_error(summary, a):
+    """(predicted angle, relative error) of the fitted set, None where not measurable."""
+    pred = number(summary["predicted"][a].get("angle_deg"))
+    err = number((summary.get("relative_error") or {}).get(a))
+    if err is None and pred is not None:
+        err = relative_error(summary, a, pred)
+    return pred, err
+
+
+def verdict(summary, evals):
+    """The few lines at the top of the section: what was fitted, how well, and whether the search converged."""
+    lines = []
+    parts = []
+    for name, p in summary["parameters"].items():
+        std = number(p.get("std"))
+        parts.append(with_unit(f"{name} = {p['value']:.4g}" + (f" ± {std:.2g}" if std is not None else ""), name)
+                     + ("" if std is not None else " (std not determined)"))
+    lines.append("Fitted: " + "; ".join(parts) + ".")
+    tol = tolerance_rel(summary)
+    for a in ANGLES:
+        t = summary["targets"][a]
+        pred, err = predicted_error(summary, a)
+        if pred is None:
+            lines.append(f"Angle of {a}: {NOT_MEASURABLE} at the fitted values "
+                         f"(target {t['angle_deg']:.2f} ± {t['uncertainty_deg']:.2f} deg).")
+        else:
+            within = "within" if abs(err) <= tol else "outside"
+            lines.append(f"Angle of {a}: {pred:.2f} deg against the target {t['angle_deg']:.2f} ± "
+                         f"{t['uncertainty_deg']:.2f} deg, error {err * 100:+.2f} % ({within} the tolerance of "
+                         f"±{tol * 100:g} %).")
+    stop = summary.get("stop_reason", "")
+    if summary.get("converged"):
+        lines.append("The search converged" + (f" ({stop})." if stop else "."))
+    else:
+        lines.append("The search did not converge" + (f" ({stop})." if stop else "."))
+    if len(free_names(summary, evals)) > len(ANGLES) and not any("family" in n for n in summary.get("notes") or []):
+        lines.append(f"{len(free_names(summary, evals))} free parameters and {len(ANGLES)} targets: the targets do "
+                     "not determine one point but a family of solutions; the values above are one member of it.")
+    return lines
 
 
 def tables(summary, evals):
-    params = [[name, UNITS.get(name, ""), fmt(p["value"]), fmt(p["std"], "%.3g"), f"[{p['lower']:g}, {p['upper']:g}]"]
+    params = [[name, UNITS.get(name, ""), fmt(p["value"]), fmt(p.get("std"), "%.3g", "not determined"),
+               f"[{p['lower']:g}, {p['upper']:g}]", determined_by(p)]
               for name, p in summary["parameters"].items()]
-    params += [[name, UNITS.get(name, ""), fmt(v), "fixed", ""] for name, v in summary.get("fixed_parameters", {}).items()]
+    params += [[name, UNITS.get(name, ""), fmt(v), "fixed", "", ""] for name, v in summary.get("fixed_parameters", {}).items()]
+    tol = tolerance_rel(summary)
     angles = []
     for a in ANGLES:
         p, t = summary["predicted"][a], summary["targets"][a]
-        angles.append([a, f"{p['angle_deg']:.2f} +- {p['replicate_std_deg']:.2f}",
-                       f"{t['angle_deg']:.2f} +- {t['uncertainty_deg']:.2f}",
-                       f"{summary['relative_error'][a] * 100:+.2f} %"])
-    info = [["strategy", summary["strategy"]], ["seeds", ", ".join(str(s) for s in summary["seeds"])],
+        pred, err = predicted_error(summary, a)
+        rep = number(p.get("replicate_std_deg"))
+        angles.append([a, NOT_MEASURABLE if pred is None else f"{pred:.2f}" + (f" ± {rep:.2f}" if rep is not None else ""),
+                       f"{t['angle_deg']:.2f} ± {t['uncertainty_deg']:.2f}",
+                       NOT_MEASURABLE if err is None else f"{err * 100:+.2f} %",
+                       "" if err is None else ("yes" if abs(err) <= tol else "no")])
+    strategy = summary["strategy"] + (f" ({summary['nlopt_algorithm']})" if summary.get("nlopt_algorithm") else "")
+    info = [["strategy", strategy], ["seeds", ", ".join(str(s) for s in summary["seeds"])],
             ["evaluations", f"{summary['evaluations']} ({summary['evaluations_computed']} computed, "
                             f"{summary['evaluations_reused']} reused)"],
-            ["objective", fmt(summary["objective"])], ["best evaluation", str(summary["best_evaluation"])],
-            ["condition number", fmt(summary.get("condition_number"), "%.3g")],
-            ["converged", str(summary["converged"])], ["stop reason", summary["stop_reason"]]]
-    info += [["note", n] for n in summary.get("notes", [])]
+            ["objective", fmt(summary.get("objective"))], ["best evaluation", str(summary.get("best_evaluation"))],
+            ["uncertainty from", summary.get("jacobian_source") or "n/a"],
+            ["condition number", fmt(summary.get("condition_number"), "%.3g", "not finite (a flat direction)")]]
+    if "parameters_determined" in summary:
+        info.append(["parameters determined", "yes" if summary["parameters_determined"] else "no"])
+    if len(free_names(summary, evals)) > len(ANGLES) or summary.get("solution_family"):
+        fam = summary.get("solution_family")
+        info.append(["family of solutions", "absent" if fam is None else f"{len(fam)} parameter sets"])
+    info += [["tolerance", f"{tol * 100:g} % relative error"],
+             ["converged", "yes" if summary.get("converged") else "no"], ["stop reason", summary.get("stop_reason", "")]]
+    if number(summary.get("wall_time_s")) is not None:
+        info.append(["wall time", f"{summary['wall_time_s'] / 3600:.2f} h"])
     names = evals[0]["parameter_names"] if evals else []
     rows = [[str(e["index"]), e.get("phase", "")] + [fmt(v) for v in e["parameters"]] +
-            [f"{e['repose_angle_deg']:.2f}", f"{e['slip_angle_deg']:.2f}", fmt(e["objective"]),
-             f"{e.get('wall_time_s', 0):.0f}"] for e in evals]
-    return [("Fitted parameters (std from the Jacobian of the response surface, replicate and measurement noise)",
-             ["parameter", "unit", "value", "std", "bounds"], params),
-            ("Predicted against target angles", ["angle", "predicted (deg) +- replicate std", "target (deg)",
-                                                 "relative error"], angles),
+            [angle_cell(e, k, a) for k, a in enumerate(ANGLES)] + [fmt(e.get("objective")),
+                                                                   f"{number(e.get('wall_time_s')) or 0:.0f}"]
+            for e in evals]
+    source = summary.get("jacobian_source") or "response surface"
+    return [(f"Fitted parameters (std from the Jacobian of the {source}, with the replicate and measurement noise; "
+             "determined by: the targets that pin the parameter)",
+             ["parameter", "unit", "value", "std", "bounds", "determined by"], params),
+            ("Predicted against target angles", ["angle", "predicted (deg) ± replicate std", "target (deg)",
+                                                 "relative error", f"within ±{tol * 100:g} %"], angles),
             ("Search", ["", ""], info),
             ("Evaluations", ["#", "phase"] + names + ["repose (deg)", "slip (deg)", "objective", "wall (s)"], rows)]
 
@@ -298,22 +601,57 @@ def tables(summary, evals):
 def section(d, out_dir, prefix):
     """Draws the figures into out_dir; returns the section for report_html.page."""
     summary, evals = load(d)
-    figures = []
+    figures, notes = [], []
     n_free = len(evals[0]["parameter_names"]) if evals else 0
     surf = f"{prefix}surfaces.png"
     if n_free == 2 and len(evals) >= 3:
-        method = draw_surfaces(summary, evals, os.path.join(out_dir, surf))
-        figures.append((surf, "Response surfaces of the angle of repose (left) and the slipping angle (right) "
-                              f"over the free parameters: filled contours of the {method}, in the normalised "
-                              "parameters; the evaluations numbered (coincident ones together), with the ""evaluated angle; the "
-                              "target as the black contour (dashed: +- its uncertainty), the other angle's target in "
-                              "green (the two targets meet at the solution), the optimum as the red star."))
+        method, bare, family = draw_surfaces(summary, evals, os.path.join(out_dir, surf))
+        caption = ("Response surfaces of the angle of repose (left) and the slipping angle (right) over the two free "
+                   f"parameters. Filled contours: the {method}, in the normalised parameters, each angle from the "
+                   "evaluations that measured it")
+        caption += (" (black x: evaluations where the angle was not measurable, left out of its surface)."
+                    if any(angle(e, a) is None for e in evals for a in ANGLES) else ".")
+        if bare:
+            caption += " No surface of the " + " and ".join(bare) + " angle: fewer than three evaluations measured it."
+        caption += (" The evaluations are numbered (coincident ones together) with the evaluated angle (—: not "
+                    "measurable); the target is the black contour (dashed: ± its uncertainty), the other angle's target "
+                    "the green one (the two targets meet at the solution), the optimum the red star.")
+        if family:
+            caption += (" Magenta: the family of solutions, the parameter values that meet both targets according to "
+                        "the model, so the two targets do not determine one point.")
+        figures.append((surf, caption))
     elif n_free == 1:
         draw_curves(summary, evals, os.path.join(out_dir, surf))
-        figures.append((surf, "Both angles against the free parameter, with the targets and the optimum."))
-    conv = f"{prefix}convergence.png"
-    draw_convergence(summary, evals, os.path.join(out_dir, conv))
-    figures.append((conv, "Convergence: the objective of every evaluation and the best so far (left), the "
-                          "relative errors of both angles (right); grey lines separate the phases of the search "
-                          "(grid, start point, surrogate steps), the red dotted line marks the best evaluation."))
-    return {"title": "Calibration", "source": d, "figures": figures, "tables": tables(summary, evals)}
+        figures.append((surf, "Both angles against the free parameter, with the targets and the optimum"
+                              + ("; black x: evaluations where that angle was not measurable."
+                                 if any(angle(e, a) is None for e in evals for a in ANGLES) else ".")))
+    elif n_free > 2:
+        fam = f"{prefix}solution_family.png"
+        if solution_family(summary) is not None:
+            draw_family(summary, evals, os.path.join(out_dir, fam))
+            source = summary.get("jacobian_source") or "the response surfaces"
+            figures.append((fam, f"The family of solutions (magenta line, {len(summary['solution_family'])} parameter "
+                                 f"sets): the set of parameter values that meet both targets according to the model "
+                                 f"({source}), so with {n_free} free parameters the two targets do not determine "
+                                 "one point. Shown in the pairwise projections of the free parameters, over their "
+                                 "bounds (magenta dots: the ends of the family); the evaluations as white markers by "
+                                 "phase (black x: an angle was not measurable), the best evaluation as the red star."))
+        else:
+            why = ("solution_family in summary.json is empty: the model gave no parameter set inside the bounds "
+                   "that meets both targets" if summary.get("solution_family") is not None else
+                   "summary.json has no solution_family (written before the calibration reported one)")
+            notes.append(f"No figure of the family of solutions ({n_free} free parameters, {len(ANGLES)} targets): "
+                         f"{why}.")
+    if evals:
+        conv = f"{prefix}convergence.png"
+        draw_convergence(summary, evals, os.path.join(out_dir, conv))
+        figures.append((conv, "Convergence: the objective of every evaluation and the best so far (left), the "
+                              "relative errors of both angles (right; x on the top edge: that angle was not "
+                              "measurable in that evaluation); grey lines separate the phases of the search "
+                              "(design or grid, start point, newton, surrogate or nlopt steps), the red dotted line "
+                              "marks the best evaluation."))
+    else:
+        notes.append("No evaluation of this calibration (same experiment and seeds) in evaluations/: no figures.")
+    return {"title": "Calibration", "source": d, "verdict": verdict(summary, evals),
+            "warnings": list(summary.get("notes") or []), "notes": notes, "figures": figures,
+            "tables": tables(summary, evals)}

@@ -8,7 +8,11 @@ table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.9em; }
 th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }
 th { background: #eee; } img { max-width: 100%; border: 1px solid #ddd; }
 figure { margin: 1em 0 2em; } figcaption { font-size: 0.9em; color: #444; }
-.source { color: #666; font-size: 0.85em; }"""
+.source { color: #666; font-size: 0.85em; }
+.verdict { border: 1px solid #bbb; background: #f7f7f7; padding: 0.3em 1em; margin: 0.5em 0 1em; }
+.verdict.ok { border-color: #7b7; background: #f1f9f1; }
+.warning { border: 2px solid #d80; background: #fff3dc; padding: 0.3em 1em; margin: 0.5em 0 1em; }
+.verdict ul, .warning ul { margin: 0.3em 0; padding-left: 1.3em; } .verdict li, .warning li { margin: 0.2em 0; }"""
 
 
 def table(title, header, rows):
@@ -27,8 +31,22 @@ def figure(png, caption):
             f"<figcaption>{e(caption)}</figcaption></figure>")
 
 
+def verdict(lines, warnings):
+    """The box at the top of a section: its verdict lines, then its warnings in a warning box (or
+    "no warnings" in the verdict box, styled as fine)."""
+    e = html.escape
+    items = "".join(f"<li>{e(str(n))}</li>" for n in lines)
+    if not warnings:
+        return f'<div class="verdict ok"><ul>{items}<li>No warnings.</li></ul></div>'
+    box = "".join(f"<li>{e(str(n))}</li>" for n in warnings)
+    return (f'<div class="verdict"><ul>{items}</ul></div>\n'
+            f'<div class="warning"><strong>Warning{"s" if len(warnings) > 1 else ""} ({len(warnings)})</strong>'
+            f"<ul>{box}</ul></div>")
+
+
 def page(title, sections, notes=()):
-    """sections: [{title, source, figures: [(png, caption)], tables: [(title, header, rows)], notes}]."""
+    """sections: [{title, source, figures: [(png, caption)], tables: [(title, header, rows)], notes,
+    verdict: [lines], warnings: [lines]}]; verdict and warnings (optional) come first, in boxes."""
     e = html.escape
     body = [f"<h1>{e(title)}</h1>"] + [f"<p>{e(n)}</p>" for n in notes]
     body.append("<ul>" + "".join(f'<li><a href="#s{k}">{e(s["title"])}</a></li>' for k, s in enumerate(sections))
@@ -36,6 +54,8 @@ def page(title, sections, notes=()):
     for k, s in enumerate(sections):
         body.append(f'<h2 id="s{k}">{e(s["title"])}</h2>')
         body.append(f'<p class="source">from {e(s["source"])}</p>')
+        if s.get("verdict") or s.get("warnings"):
+            body.append(verdict(s.get("verdict", []), s.get("warnings", [])))
         body += [f"<p>{e(n)}</p>" for n in s.get("notes", [])]
         body += [figure(png, caption) for png, caption in s["figures"]]
         body += [table(*t) for t in s["tables"]]
