@@ -1,14 +1,14 @@
 #!/usr/bin/python3
-"""Convergence study of the paper presets of the virtual experiments (issue 4).
+"""Convergence study of the angle-of-repose preset (docs/virtual-experiments.md).
 
     /usr/bin/python3 calibration/scripts/convergence_study.py [--out results/convergence]
-        [--jobs 2] [--binary build/powderbed] [--only repose|slip] [--table-only]
+        [--jobs 2] [--binary build/powderbed] [--table-only]
 
-Runs `powderbed repose|slip data/paper/*.yaml` at the paper's parameter set with one setting
-changed at a time (base diameter, cloud size, rest threshold and window, seed; layer thickness,
-plate size, hold time, tilt rate, bisection tolerance, seed), each case in OUT/CASE/ (skipped if
-its summary.json exists, so a rerun continues), JOBS cases at a time on one thread each. Then
-prints the tables of docs/virtual-experiments.md and writes OUT/convergence.json.
+Runs `powderbed repose data/paper/repose.yaml` at the paper's parameter set with one setting
+changed at a time (base diameter, cloud size, rest threshold and window, seed), each case in
+OUT/CASE/ (skipped if its summary.json exists, so a rerun continues), JOBS cases at a time on one
+thread each. Then prints the table of docs/virtual-experiments.md and writes OUT/convergence.json.
+The slipping angle's study is calibration/scripts/slip_study.py.
 """
 import argparse
 import json
@@ -32,22 +32,8 @@ REPOSE = [("preset", "", [])] + [("seed", str(s), ["seed=%d" % s]) for s in (2, 
     ("rest energy (J/particle)", "1e-17", ["settle.rest_energy_per_particle=1.0e-17"]),
     ("rest window (ms)", "2", ["settle.rest_window=2.0e-3"]),
 ]
-SLIP = [("preset", "", [])] + [("seed", str(s), ["seed=%d" % s]) for s in (2, 3)] + [
-    ("layer thickness (d)", "1", ["layer.thickness_diameters=1"]),
-    ("layer thickness (d)", "2", ["layer.thickness_diameters=2"]),
-    ("layer thickness (d)", "3", ["layer.thickness_diameters=3"]),
-    ("layer thickness (d)", "6", ["layer.thickness_diameters=6"]),
-    ("plate size (d)", "12", ["layer.length_diameters=12", "layer.width_diameters=12"]),
-    ("plate size (d)", "24", ["layer.length_diameters=24", "layer.width_diameters=24"]),
-    ("hold time (ms)", "10", ["onset.bisection.hold_time=10.0e-3"]),
-    ("tilt to each trial (deg/s)", "10000", ["onset.bisection.trial_rate_deg_per_s=10000"]),
-    ("rest energy (J/particle)", "1e-17", ["settle.rest_energy_per_particle=1.0e-17"]),
-    ("slip velocity (m/s)", "1e-3", ["onset.slip_velocity=1.0e-3"]),
-]
-
-
 def case_name(experiment, overrides):
-    """repose-diameter0.4e-3, slip-thickness_diameters2, ...: the last key and the value."""
+    """repose-diameter0.4e-3, repose-seed2, ...: the last key and the value."""
     parts = [o.split("=")[0].split(".")[-1] + o.split("=")[1] for o in overrides]
     return experiment + "-" + ("-".join(parts) if parts else "preset")
 
@@ -77,38 +63,25 @@ def row(experiment, out, variable, value, overrides):
          "angle_deg": s["angle_deg"], "particles": s["particles"], "settled": s["settled"],
          "simulated_time_s": s["simulated_time_s"], "wall_time_s": s["wall_time_s"],
          "threads": s.get("threads", 1)}
-    if experiment == "repose":
-        r["spread_deg"] = s.get("angle_spread_deg")
-        r["height_angle_deg"] = s.get("height_angle_deg")
-        r["settle_time_s"] = s.get("settle_time_s", s["simulated_time_s"])
-        r["particles_inserted"] = s.get("particles_inserted")
-        r["apex_height_m"] = s.get("apex_height_m")
-    else:
-        r["bracket_deg"] = s.get("bracket_deg")
-        r["settle_time_s"] = s.get("settle_time_s")
+    r["spread_deg"] = s.get("angle_spread_deg")
+    r["height_angle_deg"] = s.get("height_angle_deg")
+    r["settle_time_s"] = s.get("settle_time_s", s["simulated_time_s"])
+    r["particles_inserted"] = s.get("particles_inserted")
+    r["apex_height_m"] = s.get("apex_height_m")
     return r
 
 
 def table(rows, experiment):
     print("\n%s (paper set; preset %s)\n" % (experiment, "data/paper/%s.yaml" % experiment))
-    if experiment == "repose":
-        print("| varied | value | angle (deg) | spread of 4 directions | height angle | apex (um) | particles left of cloud | settled after (s) | wall (s, 1 thread) |")
-        print("|---|---|---|---|---|---|---|---|---|")
-        for r in rows:
-            print("| %s | %s | %.2f | %s | %s | %.0f | %d of %d | %.3f%s | %.0f |" % (
-                r["variable"], r["value"], r["angle_deg"],
-                "%.2f" % r["spread_deg"] if r["spread_deg"] is not None else "-",
-                "%.2f" % r["height_angle_deg"] if r["height_angle_deg"] is not None else "-",
-                (r["apex_height_m"] or 0.0) * 1e6, r["particles"], r["particles_inserted"] or 0,
-                r["settle_time_s"], "" if r["settled"] else " (not settled)", r["wall_time_s"]))
-    else:
-        print("| varied | value | angle (deg) | bracket | particles | settled after (s) | wall (s, 1 thread) |")
-        print("|---|---|---|---|---|---|---|")
-        for r in rows:
-            b = r["bracket_deg"] or [float("nan")] * 2
-            print("| %s | %s | %.2f | %.2f-%.2f | %d | %.4f%s | %.0f |" % (
-                r["variable"], r["value"], r["angle_deg"], b[0], b[1], r["particles"],
-                r["settle_time_s"] or 0.0, "" if r["settled"] else " (not settled)", r["wall_time_s"]))
+    print("| varied | value | angle (deg) | spread of 4 directions | height angle | apex (um) | particles left of cloud | settled after (s) | wall (s, 1 thread) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print("| %s | %s | %.2f | %s | %s | %.0f | %d of %d | %.3f%s | %.0f |" % (
+            r["variable"], r["value"], r["angle_deg"],
+            "%.2f" % r["spread_deg"] if r["spread_deg"] is not None else "-",
+            "%.2f" % r["height_angle_deg"] if r["height_angle_deg"] is not None else "-",
+            (r["apex_height_m"] or 0.0) * 1e6, r["particles"], r["particles_inserted"] or 0,
+            r["settle_time_s"], "" if r["settled"] else " (not settled)", r["wall_time_s"]))
     seeds = [r["angle_deg"] for r in rows if r["variable"] in ("preset", "seed")]
     if len(seeds) >= 2:
         print("\nseeds 1-%d: %.2f +- %.2f deg (mean +- sample std)" % (len(seeds), statistics.mean(seeds), statistics.stdev(seeds)))
@@ -119,11 +92,10 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "convergence"))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--binary", default=os.path.join(ROOT, "build", "powderbed"))
-    ap.add_argument("--only", choices=["repose", "slip"])
     ap.add_argument("--table-only", action="store_true")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
-    plan = [(e, c) for e, cases in (("repose", REPOSE), ("slip", SLIP)) if args.only in (None, e) for c in cases]
+    plan = [("repose", c) for c in REPOSE]
     # Cheap cases first, so that a partial study already has the presets and their seeds; the
     # big bases (cost ~ diameter^3) last.
     cost = {"0.8": 3, "1.0": 4, "24": 2}
@@ -133,7 +105,7 @@ def main():
         with ThreadPoolExecutor(args.jobs) as pool:
             list(pool.map(lambda p: run_case(args.binary, args.out, p[0], p[1][2]), plan))
     result = {}
-    for experiment in ("repose", "slip"):
+    for experiment in ("repose",):
         rows = [r for e, c in plan if e == experiment for r in [row(e, args.out, *c)] if r]
         if rows:
             table(rows, experiment)
