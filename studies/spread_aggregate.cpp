@@ -44,6 +44,10 @@ json per_slice(const std::vector<const json*>& results, const char* key, bool sk
   return {{"mean", mean}, {"std", std}, {"n", n}};
 }
 
+void add_if_number(const json& object, const char* key, std::vector<double>& values) {
+  if (object.contains(key) && object[key].is_number()) values.push_back(object[key].get<double>());
+}
+
 }  // namespace
 
 json aggregate_spread(const SpreadConfig& cfg, const std::vector<json>& results) {
@@ -66,13 +70,14 @@ json aggregate_spread(const SpreadConfig& cfg, const std::vector<json>& results)
           missing.push_back(s);
         }
       }
-      std::vector<double> mass_fraction, d_before, d_after, angle, heap_mass, wall;
+      std::vector<double> mass_fraction, d_before, d_after, angle, chord, heap_mass, wall;
       for (const json* r : mine) {
         mass_fraction.push_back((*r)["reservoir"]["mass_fraction"].get<double>());
         d_before.push_back((*r)["reservoir"]["mean_diameter_before_m"].get<double>());
         d_after.push_back((*r)["reservoir"]["mean_diameter_after_m"].get<double>());
-        if (!(*r)["heap"]["steady_angle_deg"].is_null())
-          angle.push_back((*r)["heap"]["steady_angle_deg"].get<double>());
+        // A case without a plateau has no steady angle: it is left out of the mean.
+        add_if_number((*r)["heap"], "steady_angle_deg", angle);
+        add_if_number((*r)["heap"], "steady_chord_angle_deg", chord);
         heap_mass.push_back((*r)["heap"]["mass_at_deposition_start_kg"].get<double>());
         wall.push_back((*r)["wall_time_s"].get<double>());
       }
@@ -98,6 +103,7 @@ json aggregate_spread(const SpreadConfig& cfg, const std::vector<json>& results)
                                             {"before_std", before.std},
                                             {"after_std", after.std}};
       entry["dynamic_repose_deg"] = mean_std_json(angle);
+      entry["dynamic_repose_chord_deg"] = mean_std_json(chord);
       entry["heap_mass_at_deposition_start_kg"] = mean_std_json(heap_mass);
       entry["wall_time_s"] = std::accumulate(wall.begin(), wall.end(), 0.0);
       entry["wall_time_s_per_seed"] = walls;

@@ -68,6 +68,18 @@ RestCriterion read_rest(const MapReader& m, const RestCriterion& fallback) {
   return r;
 }
 
+// The checks a heap sample must pass (analysis.heap_*): a size in particles and in mass, the
+// fit's residual and its distance from the blade's face in mean diameters.
+void read_heap_checks(const MapReader& a, HeapChecks& c) {
+  if (a.has("heap_min_particles"))
+    c.min_particles = static_cast<std::size_t>(a.integer("heap_min_particles", 0, 100000000));
+  c.min_mass = a.number_or("heap_min_mass_kg", c.min_mass, Range::non_negative());
+  c.max_residual_diameters =
+      a.number_or("heap_max_residual_diameters", c.max_residual_diameters, Range::positive());
+  c.face_margin_diameters =
+      a.number_or("heap_face_margin_diameters", c.face_margin_diameters, Range::non_negative());
+}
+
 SpreadingGeometry read_geometry(const MapReader& root) {
   SpreadingGeometry g;
   if (!root.has("geometry")) return g;
@@ -355,19 +367,19 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   if (root.has("analysis")) {
     const MapReader a = root.map("analysis");
     a.allow_only({"sub_regions", "surface_cell_m", "heap_window_m", "heap_sample_distance_m",
-                  "heap_min_displacement_m", "steady_from_fraction", "steady_to_fraction", "heap_extractor"});
+                  "heap_min_displacement_m", "heap_min_particles", "heap_min_mass_kg",
+                  "heap_max_residual_diameters", "heap_face_margin_diameters", "plateau_tolerance_deg",
+                  "plateau_travel_m", "heap_extractor"});
     SpreadAnalysisSettings& s = c.analysis;
     if (a.has("sub_regions")) s.sub_regions = static_cast<int>(a.integer("sub_regions", 1, 10000));
     s.surface_cell = a.number_or("surface_cell_m", 0.0, Range::positive());
     s.heap_window = a.number_or("heap_window_m", s.heap_window, Range::positive());
     s.heap_sample_distance = a.number_or("heap_sample_distance_m", s.heap_sample_distance, Range::positive());
     s.heap_min_displacement = a.number_or("heap_min_displacement_m", 0.0, Range::positive());
-    s.steady_from_fraction =
-        a.number_or("steady_from_fraction", s.steady_from_fraction, Range::closed(0.0, 1.0));
-    s.steady_to_fraction = a.number_or("steady_to_fraction", s.steady_to_fraction, Range::closed(0.0, 1.0));
-    if (!(s.steady_to_fraction > s.steady_from_fraction))
-      throw a.error("steady_to_fraction", "a fraction above steady_from_fraction",
-                    io::format_number(s.steady_to_fraction));
+    read_heap_checks(a, s.heap_checks);
+    s.plateau.tolerance_deg =
+        a.number_or("plateau_tolerance_deg", s.plateau.tolerance_deg, Range::open_closed(0.0, 90.0));
+    s.plateau.travel = a.number_or("plateau_travel_m", s.plateau.travel, Range::positive());
     if (a.has("heap_extractor")) {
       const MapReader e = a.map("heap_extractor");
       e.allow_only({"points", "band_low", "band_high", "resolution_m", "point_window_m"});

@@ -9,6 +9,7 @@
 #include "core/material.hpp"
 #include "core/timestep.hpp"
 #include "io/yaml_reader.hpp"
+#include "studies/bed_analysis.hpp"
 #include "studies/spreading_geometry.hpp"
 
 namespace pb::studies {
@@ -26,8 +27,8 @@ struct SpreadAnalysisSettings {
   double heap_window = 800e-6;                    // m ahead of the blade searched for the heap's surface
   double heap_sample_distance = 25e-6;            // m of blade travel between heap samples
   double heap_min_displacement = 0.0;             // m; <= 0: one mean diameter of the distribution
-  double steady_from_fraction = 0.5;              // the steady angle: blade front in this part of the
-  double steady_to_fraction = 1.0;                // accumulation zone (fractions of its length)
+  HeapChecks heap_checks;                         // what a heap sample must pass for its angles to count
+  PlateauSettings plateau;                        // where the series is steady
   calibration::ReposeExtractorOptions extractor;  // points, bands, resolution, point window
 };
 

@@ -301,6 +301,73 @@ json sample_json(const PowderSample& s) {
   return {{"particles", s.particles}, {"mass_kg", s.mass}, {"mean_diameter_m", s.mean_diameter}};
 }
 
+json number_or_null(bool valid, double value) { return valid ? json(value) : json(nullptr); }
+
+// The heap samples as parallel arrays: both angles (null where the sample failed a check), the
+// fit's angle before the checks, why a sample failed, the crest, the toe and the fitted points.
+json heap_series_json(const std::vector<HeapState>& heap, const std::vector<double>& time) {
+  json s = {{"time_s", time}};
+  for (const char* key : {"blade_front_x_m", "angle_deg", "chord_angle_deg", "unchecked_angle_deg", "verdict",
+                          "problem", "mass_kg", "particles", "residual_rms_m", "crest_x_m", "crest_z_m", "toe_x_m",
+                          "toe_z_m", "fit_points_x_m", "fit_points_z_m"})
+    s[key] = json::array();
+  for (const HeapState& h : heap) {
+    s["blade_front_x_m"].push_back(h.blade_front);
+    s["angle_deg"].push_back(number_or_null(h.angle_valid, h.angle_deg));
+    s["chord_angle_deg"].push_back(number_or_null(h.chord_valid, h.chord_angle_deg));
+    s["unchecked_angle_deg"].push_back(number_or_null(h.fitted, h.angle_deg));
+    s["verdict"].push_back(to_string(h.verdict));
+    s["problem"].push_back(h.problem);
+    s["mass_kg"].push_back(h.mass);
+    s["particles"].push_back(h.particles);
+    s["residual_rms_m"].push_back(number_or_null(h.fitted, h.residual_rms));
+    s["crest_x_m"].push_back(number_or_null(h.chord_found, h.crest_x));
+    s["crest_z_m"].push_back(number_or_null(h.chord_found, h.crest_z));
+    s["toe_x_m"].push_back(number_or_null(h.chord_found, h.toe_x));
+    s["toe_z_m"].push_back(number_or_null(h.chord_found, h.toe_z));
+    s["fit_points_x_m"].push_back(h.point_x);
+    s["fit_points_z_m"].push_back(h.point_z);
+  }
+  return s;
+}
+
+// How many samples failed each check.
+json rejected_counts(const json& series) {
+  json counts = json::object();
+  for (HeapVerdict v : {HeapVerdict::too_small, HeapVerdict::no_slope, HeapVerdict::climbs_face,
+                        HeapVerdict::rough_fit})
+    counts[to_string(v)] = std::count(series["verdict"].begin(), series["verdict"].end(), to_string(v));
+  return counts;
+}
+
+json heap_json(const json& series, const SteadyHeap& steady, const SpreadAnalysisSettings& a,
+               double mean_diameter, double mass_at_deposition_start) {
+  const HeapChecks& c = a.heap_checks;
+  return {{"series", series},
+          {"plateau_found", steady.found},
+          {"plateau_reason", steady.reason},
+          {"steady_window_x_m", steady.found ? json({steady.x_from, steady.x_to}) : json(nullptr)},
+          {"steady_window_samples", steady.found ? json({steady.first, steady.last}) : json(nullptr)},
+          {"steady_angle_deg", number_or_null(steady.angle.count > 0, steady.angle.mean)},
+          {"steady_angle_std_deg", steady.angle.std},
+          {"steady_samples", steady.angle.count},
+          {"steady_chord_angle_deg", number_or_null(steady.chord.count > 0, steady.chord.mean)},
+          {"steady_chord_angle_std_deg", steady.chord.std},
+          {"steady_chord_samples", steady.chord.count},
+          {"rejected_samples", rejected_counts(series)},
+          {"mass_at_deposition_start_kg", mass_at_deposition_start},
+          {"sample_distance_m", a.heap_sample_distance},
+          {"window_m", a.heap_window},
+          {"min_displacement_m", a.heap_min_displacement},
+          {"mean_diameter_m", mean_diameter},
+          {"min_particles", c.min_particles},
+          {"min_mass_kg", c.min_mass},
+          {"max_residual_diameters", c.max_residual_diameters},
+          {"face_margin_diameters", c.face_margin_diameters},
+          {"plateau_tolerance_deg", a.plateau.tolerance_deg},
+          {"plateau_travel_m", a.plateau.travel}};
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- cases
@@ -427,6 +494,8 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     heap_region.blade_bottom = layout.blade_bottom;
     heap_region.window = cfg.analysis.heap_window;
     heap_region.min_displacement = cfg.analysis.heap_min_displacement;
+    heap_region.mean_diameter = cfg.mean_diameter();
+    heap_region.checks = cfg.analysis.heap_checks;
     heap_region.extractor = cfg.analysis.extractor;
     auto sample_heap = [&] {
       const Arrays a = arrays_of(sim);
@@ -480,11 +549,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     const BedProfile bed = analyze_bed(fin.position, fin.radius, fin.mass, bed_region);
     const PowderSample pocket_after = analyze_reservoir(fin.position, fin.radius, fin.mass, reservoir);
     const PowderSample remaining = analyze_powder(fin.radius, fin.mass);
-    const double steady_from =
-        layout.accumulation_begin + cfg.analysis.steady_from_fraction * g.accumulation_length;
-    const double steady_to =
-        layout.accumulation_begin + cfg.analysis.steady_to_fraction * g.accumulation_length;
-    const MeanStd steady = steady_angle(heap, steady_from, steady_to);
+    const SteadyHeap steady = steady_heap(heap, cfg.analysis.plateau);
     // The heap when the blade leaves the reservoir (the last sample with the front inside it).
     double heap_mass_accumulated = 0.0;
     for (const HeapState& h : heap)
@@ -509,23 +574,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       np.push_back(s.particles);
       centres.push_back(0.5 * (s.x_begin + s.x_end));
     }
-    json series = {{"time_s", heap_time},
-                   {"blade_front_x_m", json::array()},
-                   {"angle_deg", json::array()},
-                   {"mass_kg", json::array()},
-                   {"particles", json::array()},
-                   {"residual_rms_m", json::array()},
-                   {"fit_points_x_m", json::array()},
-                   {"fit_points_z_m", json::array()}};
-    for (const HeapState& h : heap) {
-      series["blade_front_x_m"].push_back(h.blade_front);
-      series["angle_deg"].push_back(h.angle_valid ? json(h.angle_deg) : json(nullptr));
-      series["mass_kg"].push_back(h.mass);
-      series["particles"].push_back(h.particles);
-      series["residual_rms_m"].push_back(h.angle_valid ? json(h.residual_rms) : json(nullptr));
-      series["fit_points_x_m"].push_back(h.point_x);
-      series["fit_points_z_m"].push_back(h.point_z);
-    }
+    const json series = heap_series_json(heap, heap_time);
     const double analysis_wall = seconds_since(analysis_start);
     // The steps this run made, over its wall time: a reused fill ran elsewhere.
     const double total_particle_steps = (fill_reused_from.is_null() ? fill_stats.particle_steps : 0.0) +
@@ -608,15 +657,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
         {"pocket_mass_fraction", pocket_before.mass > 0.0 ? pocket_after.mass / pocket_before.mass : 0.0},
         {"mean_diameter_before_m", feedstock.mean_diameter},
         {"mean_diameter_after_m", pocket_after.mean_diameter}};
-    result["heap"] = {{"series", series},
-                      {"steady_window_x_m", {steady_from, steady_to}},
-                      {"steady_angle_deg", steady.count > 0 ? json(steady.mean) : json(nullptr)},
-                      {"steady_angle_std_deg", steady.std},
-                      {"steady_samples", steady.count},
-                      {"mass_at_deposition_start_kg", heap_mass_accumulated},
-                      {"sample_distance_m", cfg.analysis.heap_sample_distance},
-                      {"window_m", cfg.analysis.heap_window},
-                      {"min_displacement_m", cfg.analysis.heap_min_displacement}};
+    result["heap"] = heap_json(series, steady, cfg.analysis, cfg.mean_diameter(), heap_mass_accumulated);
     result["fill_reused_from"] = fill_reused_from;
     result["fill_git_revision"] = filled_record.git_revision;  // differs from git_revision if reused from another build
     result["state_file"] = "result.h5";

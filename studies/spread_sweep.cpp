@@ -22,6 +22,19 @@ namespace pb::studies {
 using detail::format;
 using detail::log_line;
 
+namespace {
+
+// "41.2 deg (chord 36.0 deg)", or the reason there is no steady angle.
+std::string steady_angle_text(const json& heap) {
+  const json& fit = heap["steady_angle_deg"];
+  if (!fit.is_number()) return "none (" + heap.value("plateau_reason", std::string("no plateau")) + ")";
+  const json& chord = heap["steady_chord_angle_deg"];
+  return format("%.1f deg (chord %s)", fit.get<double>(),
+                chord.is_number() ? format("%.1f deg", chord.get<double>()).c_str() : "n/a");
+}
+
+}  // namespace
+
 // ---------------------------------------------------------------- the sweep
 
 std::vector<SpreadCase> schedule_order(const SpreadConfig& cfg) {
@@ -96,11 +109,9 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
                          per_case));
       try {
         const json r = run_spread_case(cfg, c, case_directory(so.out_dir, c), o);
-        const json& angle = r["heap"]["steady_angle_deg"];
-        log_line(o, format("done %s in %.1f s wall: steady angle %s deg, reservoir mass fraction %.3f, "
+        log_line(o, format("done %s in %.1f s wall: steady angle %s, reservoir mass fraction %.3f, "
                            "%zu particles in the bed, %zu crushed",
-                           c.name.c_str(), r["wall_time_s"].get<double>(),
-                           angle.is_null() ? "n/a" : format("%.1f", angle.get<double>()).c_str(),
+                           c.name.c_str(), r["wall_time_s"].get<double>(), steady_angle_text(r["heap"]).c_str(),
                            r["reservoir"]["mass_fraction"].get<double>(),
                            r["bed"]["total_particles"].get<std::size_t>(),
                            r["crushed"]["count"].get<std::size_t>()));

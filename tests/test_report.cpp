@@ -93,6 +93,25 @@ json heap_series(double speed) {
   return s;
 }
 
+// The checks' and the chord's keys over the series (a result without them is one of an older
+// build, which the scripts still draw): the first two samples too small, one fit too rough.
+void add_checks(json& s) {
+  for (std::size_t k = 0; k < s["time_s"].size(); ++k) {
+    const bool small = k < 2, rough = k == 10;
+    const double x = s["blade_front_x_m"][k].get<double>();
+    const json fit = small ? json(nullptr) : s["angle_deg"][k];
+    s["verdict"].push_back(small ? "too_small" : rough ? "rough_fit" : "valid");
+    s["problem"].push_back(small ? "heap too small: 10 particles" : rough ? "the fit's residual is large" : "");
+    s["unchecked_angle_deg"].push_back(fit);
+    if (rough) s["angle_deg"][k] = nullptr;
+    s["chord_angle_deg"].push_back(small ? json(nullptr) : json(fit.get<double>() - 3.0));
+    s["crest_x_m"].push_back(x + 5e-6);
+    s["crest_z_m"].push_back(165e-6);
+    s["toe_x_m"].push_back(x + 60e-6);
+    s["toe_z_m"].push_back(115e-6);
+  }
+}
+
 // One case's result.json with the keys the scripts read, in the layout run_spread_case writes.
 json case_result(const pb::studies::SpreadConfig& cfg, const pb::studies::SpreadCase& c) {
   const int n = cfg.analysis.sub_regions;
@@ -122,6 +141,14 @@ json case_result(const pb::studies::SpreadConfig& cfg, const pb::studies::Spread
   r["heap"] = {{"series", heap_series(c.blade_speed)}, {"steady_window_x_m", {400e-6, 800e-6}},
                {"steady_angle_deg", 31.0 + c.seed}, {"steady_angle_std_deg", 0.5}, {"steady_samples", 10},
                {"mass_at_deposition_start_kg", 5e-9}};
+  if (c.seed == 1) {  // the second seed keeps an older build's layout
+    add_checks(r["heap"]["series"]);
+    r["heap"]["plateau_found"] = true;
+    r["heap"]["plateau_reason"] = "";
+    r["heap"]["steady_chord_angle_deg"] = 28.0;
+    r["heap"]["mean_diameter_m"] = 25e-6;
+    r["heap"]["face_margin_diameters"] = 1.0;
+  }
   r["crushed"] = {{"count", 0}, {"mass_kg", 0.0}, {"particles", json::array()}};
   r["wall_time_s"] = 60.0;
   return r;

@@ -151,6 +151,21 @@ TEST(SpreadConfig, MistakesAreOneLineErrorsNamingFileLineAndKey) {
       {replaced(micro, "blade_speeds_m_s: [1.0]", "blade_speeds_m_s: [-1.0]"), "sweep.blade_speeds_m_s[0]"},
       {replaced(micro, "timestep: 4.0e-8", "timestep: 4.0e-6"), "timestep"},
       {replaced(micro, "particles: 60,", "particles: 60000,"), "fill.particles"},
+      {replaced(micro, "heap_sample_distance_m: 20.0e-6}", "heap_sample_distance_m: 20.0e-6, heap_min_particles: -1}"),
+       "analysis.heap_min_particles"},
+      {replaced(micro, "heap_sample_distance_m: 20.0e-6}", "heap_sample_distance_m: 20.0e-6, heap_min_mass_kg: -1}"),
+       "analysis.heap_min_mass_kg"},
+      {replaced(micro, "heap_sample_distance_m: 20.0e-6}",
+                "heap_sample_distance_m: 20.0e-6, heap_max_residual_diameters: 0}"),
+       "analysis.heap_max_residual_diameters"},
+      {replaced(micro, "heap_sample_distance_m: 20.0e-6}",
+                "heap_sample_distance_m: 20.0e-6, heap_face_margin_diameters: -1}"),
+       "analysis.heap_face_margin_diameters"},
+      {replaced(micro, "heap_sample_distance_m: 20.0e-6}",
+                "heap_sample_distance_m: 20.0e-6, plateau_tolerance_deg: 0}"),
+       "analysis.plateau_tolerance_deg"},
+      {replaced(micro, "heap_sample_distance_m: 20.0e-6}", "heap_sample_distance_m: 20.0e-6, plateau_travel_m: 0}"),
+       "analysis.plateau_travel_m"},
   };
   for (const auto& [text, key] : cases) {
     const std::string message = error_of(text);
@@ -158,6 +173,27 @@ TEST(SpreadConfig, MistakesAreOneLineErrorsNamingFileLineAndKey) {
     EXPECT_NE(message.find(": " + key + ": "), std::string::npos) << key << " / " << message;
     EXPECT_EQ(message.find('\n'), std::string::npos) << message;
   }
+}
+
+TEST(SpreadConfig, HeapChecksAndPlateauHaveDefaultsAndAreSet) {
+  const SpreadConfig defaults = parse(micro);
+  const pb::studies::HeapChecks& c = defaults.analysis.heap_checks;
+  EXPECT_EQ(c.min_particles, 50u);
+  EXPECT_EQ(c.min_mass, 0.0);
+  EXPECT_DOUBLE_EQ(c.max_residual_diameters, 0.75);
+  EXPECT_DOUBLE_EQ(c.face_margin_diameters, 1.0);
+  EXPECT_DOUBLE_EQ(defaults.analysis.plateau.tolerance_deg, 2.0);
+  EXPECT_DOUBLE_EQ(defaults.analysis.plateau.travel, 250e-6);
+  const SpreadConfig set = parse(micro, {"analysis.heap_min_particles=20", "analysis.heap_min_mass_kg=1e-9",
+                                         "analysis.heap_max_residual_diameters=0.8",
+                                         "analysis.heap_face_margin_diameters=2", "analysis.plateau_tolerance_deg=3",
+                                         "analysis.plateau_travel_m=1e-4"});
+  EXPECT_EQ(set.analysis.heap_checks.min_particles, 20u);
+  EXPECT_DOUBLE_EQ(set.analysis.heap_checks.min_mass, 1e-9);
+  EXPECT_DOUBLE_EQ(set.analysis.heap_checks.max_residual_diameters, 0.8);
+  EXPECT_DOUBLE_EQ(set.analysis.heap_checks.face_margin_diameters, 2.0);
+  EXPECT_DOUBLE_EQ(set.analysis.plateau.tolerance_deg, 3.0);
+  EXPECT_DOUBLE_EQ(set.analysis.plateau.travel, 1e-4);
 }
 
 TEST(SpreadConfig, SetOverridesAndSeedLists) {
@@ -278,6 +314,26 @@ TEST(SpreadAggregation, MeanAndSampleStdOverTheSeedsFound) {
   EXPECT_EQ(cases[1]["dynamic_repose_deg"]["std"], 0.0);
 }
 
+TEST(SpreadAggregation, ACaseWithoutAPlateauHasNoSteadyAngleToAverage) {
+  SpreadConfig c = parse(micro, {"sweep.seeds=3"});
+  std::vector<json> results = {synthetic_result(1.0, 80e-6, 1, 1.0), synthetic_result(1.0, 80e-6, 2, 1.2),
+                               synthetic_result(1.0, 80e-6, 3, 1.0)};
+  results[0]["heap"]["steady_chord_angle_deg"] = 25.0;
+  results[1]["heap"]["steady_angle_deg"] = nullptr;  // no plateau
+  results[1]["heap"]["steady_chord_angle_deg"] = nullptr;
+  results[2]["heap"]["steady_chord_angle_deg"] = 27.0;
+  const json cases = aggregate_spread(c, results);
+  ASSERT_EQ(cases.size(), 1u);
+  EXPECT_EQ(cases[0]["seeds"], json({1, 2, 3}));
+  EXPECT_EQ(cases[0]["dynamic_repose_deg"]["n"], 2);
+  EXPECT_NEAR(cases[0]["dynamic_repose_deg"]["mean"].get<double>(), 30.0, 1e-12);
+  EXPECT_EQ(cases[0]["dynamic_repose_chord_deg"]["n"], 2);
+  EXPECT_NEAR(cases[0]["dynamic_repose_chord_deg"]["mean"].get<double>(), 26.0, 1e-12);
+  // No seed with a plateau: no mean.
+  for (json& r : results) r["heap"]["steady_angle_deg"] = nullptr;
+  EXPECT_TRUE(aggregate_spread(c, results)[0]["dynamic_repose_deg"]["mean"].is_null());
+}
+
 TEST(SpreadScheduling, SlowCasesFirstAndRanksBalanced) {
   const SpreadConfig c = parse(micro, {"sweep.seeds=2", "sweep.blade_speeds_m_s=[0.1, 0.02]"});
   const auto order = schedule_order(c);
@@ -314,6 +370,18 @@ TEST(SpreadStudy, MicroCaseWritesItsFilesSkipsWhenFinishedAndIsThreadIndependent
   EXPECT_FALSE(r["powderbed_version"].get<std::string>().empty());
   EXPECT_NE(r["config"].get<std::string>().find("deposition_length"), std::string::npos);
   EXPECT_GT(r["heap"]["series"]["time_s"].size(), 10u);
+  // Every sample has both angles (or null), its verdict and the reason it failed.
+  const json& series = r["heap"]["series"];
+  for (const char* key : {"angle_deg", "chord_angle_deg", "unchecked_angle_deg", "verdict", "problem", "crest_x_m",
+                          "toe_x_m"})
+    EXPECT_EQ(series[key].size(), series["time_s"].size()) << key;
+  for (std::size_t k = 0; k < series["time_s"].size(); ++k) {
+    EXPECT_EQ(series["angle_deg"][k].is_number(), series["verdict"][k] == "valid") << k;
+    EXPECT_EQ(series["problem"][k].get<std::string>().empty(), series["verdict"][k] == "valid") << k;
+  }
+  EXPECT_TRUE(r["heap"]["plateau_found"].is_boolean());
+  EXPECT_EQ(r["heap"]["plateau_found"].get<bool>(), r["heap"]["steady_angle_deg"].is_number());
+  EXPECT_EQ(r["heap"]["plateau_found"].get<bool>(), r["heap"]["plateau_reason"].get<std::string>().empty());
   EXPECT_GT(r["reservoir"]["feedstock"]["particles"].get<std::size_t>(), 40u);
   EXPECT_GT(r["snapshots"].get<std::size_t>(), 0u);
   EXPECT_TRUE(fs::exists(case_dir / "result.xmf"));  // ParaView's view of result.h5

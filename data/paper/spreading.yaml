@@ -80,8 +80,12 @@ analysis:
   heap_window_m: 800.0e-6           # searched ahead of the blade for the heap's slope
   heap_sample_distance_m: 25.0e-6   # blade travel between heap samples
   heap_min_displacement_m: 25.0e-6  # moved this far since the start: part of the heap
-  steady_from_fraction: 0.5         # steady angle: blade front in the second half of the
-  steady_to_fraction: 1.0           # reservoir zone
+  heap_min_particles: 50            # a smaller heap has no angle
+  heap_min_mass_kg: 0.0             # nor a lighter one (0: no limit by mass)
+  heap_max_residual_diameters: 0.75 # fit rejected if its points' rms about the line is larger
+  heap_face_margin_diameters: 1.0   # sample rejected if a fitted point is this close to the blade
+  plateau_tolerance_deg: 2.0        # steady angle: the longest run of valid samples within
+  plateau_travel_m: 250.0e-6        # +- this, over at least this much blade travel
   heap_extractor:                   # the five-point fit of calibration/repose_extractor
     points: 5
     band_low: 0.15

@@ -76,8 +76,12 @@ analysis:
   heap_window_m: 400.0e-6
   heap_sample_distance_m: 10.0e-6
   heap_min_displacement_m: 25.0e-6
-  steady_from_fraction: 0.5
-  steady_to_fraction: 1.0
+  heap_min_particles: 50
+  heap_min_mass_kg: 0.0
+  heap_max_residual_diameters: 0.75
+  heap_face_margin_diameters: 1.0
+  plateau_tolerance_deg: 2.0
+  plateau_travel_m: 100.0e-6
 
 output:
   snapshot_interval_s: 0.005

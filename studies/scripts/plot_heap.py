@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Side views of the heap in front of the blade from a spreading case's snapshots, with the five
-points the dynamic angle of repose was fitted to (so the angle can be checked by eye, like the
-paper's Figure 5).
+points the dynamic angle of repose was fitted to and the chord from the heap's crest to its toe
+(so both readings can be checked by eye, like the paper's Figure 5). A sample that failed a check
+has its fit drawn grey and the reason under the frame's title.
 
     /usr/bin/python3 studies/scripts/plot_heap.py DIR/cases/CASE [OUT.png] [--frames N]
 
@@ -25,11 +26,44 @@ def spread_snapshots(h5):
         if "snapshots" in h5 else []
 
 
+def sample_value(series, key, j):
+    """series[key][j], or None when the result has no such key (an older result)."""
+    values = series.get(key)
+    return None if values is None else values[j]
+
+
+def angle_text(value):
+    return "n/a" if value is None else f"{value:.1f} deg"
+
+
+def draw_sample(ax, series, j):
+    """Sample j's fitted points (red) and chord (orange), grey if rejected; returns the title's
+    text, with the reason it was rejected."""
+    verdict = sample_value(series, "verdict", j)
+    rejected = verdict is not None and verdict != "valid"
+    if series["fit_points_x_m"][j]:
+        ax.plot(np.array(series["fit_points_x_m"][j]) * 1e6, np.array(series["fit_points_z_m"][j]) * 1e6,
+                "o-", color="0.55" if rejected else "r", ms=4, label="five-point fit")
+    crest = (sample_value(series, "crest_x_m", j), sample_value(series, "crest_z_m", j))
+    toe = (sample_value(series, "toe_x_m", j), sample_value(series, "toe_z_m", j))
+    if None not in crest + toe:
+        chord_rejected = series["chord_angle_deg"][j] is None
+        ax.plot([crest[0] * 1e6, toe[0] * 1e6], [crest[1] * 1e6, toe[1] * 1e6], "^--",
+                color="0.55" if chord_rejected else "darkorange", ms=5, lw=1.2, label="chord")
+    text = f"fit {angle_text(series['angle_deg'][j])}"
+    if "chord_angle_deg" in series:
+        text += f", chord {angle_text(series['chord_angle_deg'][j])}"
+    if rejected:  # on a line of its own: the frame is narrower than the reason
+        text += "\nrejected: " + sample_value(series, "problem", j)
+    return text
+
+
 def draw(case_dir, frames):
     """The figure of up to `frames` snapshots of the spread stage; None when there is none."""
     with open(os.path.join(case_dir, "result.json")) as fh:
         result = json.load(fh)
-    series, layout = result["heap"]["series"], result["layout"]
+    heap, layout = result["heap"], result["layout"]
+    series = heap["series"]
     with h5py.File(os.path.join(case_dir, "result.h5"), "r") as h5:
         spread = spread_snapshots(h5)
         if not spread:
@@ -47,21 +81,20 @@ def draw(case_dir, frames):
                        vmin=13, vmax=42)
             ax.axvline(front * 1e6, color="k", lw=1)
             ax.axhline(layout["blade_bottom_m"] * 1e6, color="grey", ls=":", lw=1)
-            angle = None
+            if "mean_diameter_m" in heap:  # the band next to the face where a fitted point is rejected
+                margin = heap["face_margin_diameters"] * heap["mean_diameter_m"] * 1e6
+                ax.axvspan(front * 1e6, front * 1e6 + margin, color="k", alpha=0.08, lw=0)
+            text = "heap angle n/a"
             if len(blade_x):
-                j = int(np.argmin(np.abs(blade_x - front)))
-                angle = series["angle_deg"][j]
-                if series["fit_points_x_m"][j]:
-                    ax.plot(np.array(series["fit_points_x_m"][j]) * 1e6,
-                            np.array(series["fit_points_z_m"][j]) * 1e6, "r-o", ms=4, label="five-point fit")
-            text = "n/a" if angle is None else f"{angle:.1f} deg"
+                text = draw_sample(ax, series, int(np.argmin(np.abs(blade_x - front))))
             ax.set_title(f"{result['case']}: t = {g.attrs['time_s']*1e3:.1f} ms, blade front {front*1e6:.0f} um, "
-                         f"heap angle {text}", fontsize=9)
+                         f"{text}", fontsize=9)
             ax.set_aspect("equal")
             ax.set_xlim(front * 1e6 - 300, front * 1e6 + 900)
             ax.set_ylim(0, z_top)
             ax.set_ylabel("z [um]")
-    axes[-1, 0].set_xlabel("x [um] (black: blade's leading face; dotted: its lower edge; red: five-point fit)")
+    axes[-1, 0].set_xlabel("x [um] (black: blade's leading face, grey band: its margin; dotted: its lower edge; "
+                           "red: five-point fit; orange: chord, crest to toe; grey: rejected)", fontsize=8)
     fig.tight_layout()
     return fig
 

@@ -55,34 +55,84 @@ def results_of(group, results):
             if r["blade_speed_m_s"] == group["blade_speed_m_s"] and r["layer_gap_m"] == group["layer_gap_m"]]
 
 
+def numbers(series, key):
+    """series[key] as floats, None as NaN; None if the result has no such key (an older result)."""
+    if key not in series:
+        return None
+    return np.array([np.nan if v is None else v for v in series[key]], dtype=float)
+
+
+def rejected_mask(series):
+    """The samples that failed a check (older results carry no verdicts: none)."""
+    verdicts = series.get("verdict")
+    if verdicts is None:
+        return np.zeros(len(series["time_s"]), dtype=bool)
+    return np.array([v != "valid" for v in verdicts])
+
+
+def heap_axis_values(r, versus):
+    """The samples' abscissa: blade front x [um], or time since the blade started [ms]."""
+    s = r["heap"]["series"]
+    bx = np.array(s["blade_front_x_m"])
+    if versus == "x":
+        return bx * 1e6
+    t = np.array(s["time_s"])
+    if len(bx):  # from the blade's start (it moves at the set speed)
+        t = t - (t[0] - (bx[0] - r["layout"]["blade_front_start_x_m"]) / r["blade_speed_m_s"])
+    return t * 1e3
+
+
+def plateau_span(r, versus):
+    """The plateau on the plot's abscissa, or None (none found, a result without plateaus, or too
+    few samples)."""
+    window = r["heap"].get("steady_window_x_m")
+    bx = np.array(r["heap"]["series"]["blade_front_x_m"])
+    if not r["heap"].get("plateau_found") or not window or len(bx) < 2:
+        return None
+    if versus == "x":
+        return window[0] * 1e6, window[1] * 1e6
+    return tuple(np.interp(window, bx, heap_axis_values(r, "t")))
+
+
+def draw_heap_case(ax_angle, ax_mass, r, color, label, versus):
+    """One case: the fit (solid), the chord (dashed), rejected fits (x), the plateau (shaded, with
+    the steady angles drawn over it)."""
+    s, heap = r["heap"]["series"], r["heap"]
+    x = heap_axis_values(r, versus)
+    ax_angle.plot(x, numbers(s, "angle_deg"), color=color, lw=0.9, label=label)
+    chord = numbers(s, "chord_angle_deg")
+    if chord is not None:
+        ax_angle.plot(x, chord, color=color, lw=0.9, ls="--")
+    unchecked = numbers(s, "unchecked_angle_deg")
+    if unchecked is not None:
+        bad = rejected_mask(s) & np.isfinite(unchecked)
+        ax_angle.plot(x[bad], unchecked[bad], ls="none", marker="x", ms=3, mew=0.7, color=color, alpha=0.6)
+    if ax_mass is not None:
+        ax_mass.plot(x, np.array(s["mass_kg"]) * 1e9, color=color, lw=0.8)
+    span = plateau_span(r, versus)
+    if span is None:
+        return
+    ax_angle.axvspan(*span, color=color, alpha=0.10, zorder=0)
+    for key, style in (("steady_angle_deg", "-"), ("steady_chord_angle_deg", "--")):
+        if heap.get(key) is not None:
+            ax_angle.plot(span, [heap[key]] * 2, color=color, lw=2.2, ls=style, alpha=0.8)
+
+
 def draw_heap(ax_angle, ax_mass, groups, results, versus="x"):
     """Heap angle and mass of every case against the blade front x (versus="x") or time ("t")."""
     for g, color in zip(groups, group_colors(groups)):
         for r in results_of(g, results):
-            s = r["heap"]["series"]
-            bx = np.array(s["blade_front_x_m"])
-            t = np.array(s["time_s"])
-            if versus == "t" and len(bx):  # from the blade's start (it moves at the set speed)
-                t = t - (t[0] - (bx[0] - r["layout"]["blade_front_start_x_m"]) / r["blade_speed_m_s"])
-            x = bx * 1e6 if versus == "x" else t * 1e3
-            a = np.array([np.nan if v is None else v for v in s["angle_deg"]], dtype=float)
             first = r["seed"] == (g["seeds"][0] if g["seeds"] else r["seed"])
-            ax_angle.plot(x, a, color=color, lw=0.8, label=group_label(g) if first else None)
-            if ax_mass is not None:
-                ax_mass.plot(x, np.array(s["mass_kg"]) * 1e9, color=color, lw=0.8)
-            lo, hi = np.array(r["heap"]["steady_window_x_m"]) * 1e6
-            if versus == "t":  # the window is given in blade positions
-                if len(bx) < 2:
-                    continue
-                lo, hi = np.interp([lo * 1e-6, hi * 1e-6], bx, t) * 1e3
-                ax_angle.axvspan(lo, hi, color=color, alpha=0.06, zorder=0)
-            else:
-                ax_angle.axvspan(lo, hi, color="0.9", zorder=0)
+            draw_heap_case(ax_angle, ax_mass, r, color, group_label(g) if first else None, versus)
     unit = "blade front x [um]" if versus == "x" else "time since the blade started [ms]"
-    shade = "grey" if versus == "x" else "shaded"
     ax_angle.set(xlabel=unit, ylabel="dynamic angle of repose [deg]",
-                 title=f"Heap in front of the blade ({shade}: steady window)")
-    ax_angle.legend(fontsize=7)
+                 title="Heap in front of the blade (shaded: the plateau of the steady angle)")
+    style = [plt.Line2D([], [], color="k", lw=0.9, label="five-point fit"),
+             plt.Line2D([], [], color="k", lw=0.9, ls="--", label="chord, crest to toe"),
+             plt.Line2D([], [], color="k", ls="none", marker="x", ms=4, label="fit rejected by a check"),
+             plt.Line2D([], [], color="k", lw=2.2, label="steady angle over the plateau")]
+    handles, _ = ax_angle.get_legend_handles_labels()
+    ax_angle.legend(handles=handles + style, fontsize=7)
     if ax_mass is not None:
         ax_mass.set(xlabel=unit, ylabel="heap mass [ug]", title="Heap mass")
 

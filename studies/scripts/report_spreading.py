@@ -79,21 +79,23 @@ def draw_heap_angle(groups, results, out_png):
 
 def tables(summary, rows):
     f = spreading_table.fmt
-    per_case = [[c["case"], f(c["angle"]), f"{c['res_frac'] * 100:.1f}",
+    per_case = [[c["case"], f(c["angle"]), f(c["chord"]), f"{c['res_frac'] * 100:.1f}",
                  f(c["pocket_frac"] and c["pocket_frac"] * 100), f"{c['d_before']:.2f}", f"{c['d_after']:.2f}", f(c["d_bed"], "%.2f"),
                  f"{c['t_start']:.0f} / {c['t_end']:.0f}", f"{c['rho_start']:.2f} / {c['rho_mid']:.2f} / {c['rho_end']:.2f}",
                  str(c["bed_particles"]), str(c["crushed"]), f"{c['wall'] / 60:.1f}"] for c in rows]
     per_point = []
     for (u, gap), cs in spreading_table.group_cases(rows).items():
         ms = lambda key, scale=1.0: spreading_table.mean_std_text(cs, key, scale)  # noqa: E731
-        per_point.append([f"{u * 1e3:g}", f"{gap * 1e6:g}", str(len(cs)), ms("angle"), ms("res_frac", 100),
+        per_point.append([f"{u * 1e3:g}", f"{gap * 1e6:g}", str(len(cs)), ms("angle"), ms("chord"), ms("res_frac", 100),
                           ms("d_before"), ms("d_after"), ms("d_bed"), f"{ms('t_start')} / {ms('t_end')}"])
     return [("Per (speed, gap): mean +- sample std over the seeds",
-             ["speed (mm/s)", "gap (um)", "seeds", "steady heap angle (deg)", "reservoir mass left (% of feedstock)",
+             ["speed (mm/s)", "gap (um)", "seeds", "steady heap angle, fit (deg)", "steady chord angle (deg)",
+              "reservoir mass left (% of feedstock)",
               "mean D before (um)", "reservoir mean D after (um)", "bed mean D (um)",
               "bed thickness first / last 3 sub-regions (um)"],
              per_point),
-            ("Per case", ["case", "steady heap angle (deg)", "reservoir mass left (% of feedstock)",
+            ("Per case", ["case", "steady heap angle, fit (deg)", "steady chord angle (deg)",
+                          "reservoir mass left (% of feedstock)",
                           "(% of pocket)", "mean D of the feedstock (um)", "reservoir mean D after (um)", "bed mean D (um)",
                           "bed thickness first / last 3 (um)", "rel. density first 3 / middle / last 3",
                           "bed particles", "crushed", "wall (min)"], per_case)]
@@ -128,9 +130,12 @@ def section(d, out_dir, prefix):
     heap = f"{prefix}heap_angle.png"
     draw_heap_angle(groups, results, os.path.join(out_dir, heap))
     figures.append((heap, "The heap in front of the blade over time (paper Fig. 5): its dynamic angle of repose "
-                          "(five-point fit of its surface) and its mass against the time since the blade started, every case; "
-                          "shaded in the colour of the case: the steady window "
-                          "averaged into the steady angle."))
+                          "and its mass against the time since the blade started, every case. Solid: the "
+                          "five-point fit of its surface; dashed: the chord from its crest to its toe; x: a fit "
+                          "rejected by a check (heap too small, points on the blade's face, residual too large), "
+                          "not an angle. Shaded in the colour of the case: the plateau found in the series, with "
+                          "the steady angles (fit and chord) over it; a case without a plateau has no steady "
+                          "angle."))
     for g in groups:
         case = first_case_dir(d, g)
         fig = plot_heap.draw(case, 3) if case else None
@@ -140,7 +145,8 @@ def section(d, out_dir, prefix):
         fig.savefig(os.path.join(out_dir, png), dpi=80)
         plt.close(fig)
         figures.append((png, f"{os.path.basename(case)}: snapshots of the heap during the pass with the five "
-                             "points the angle was fitted to (red)."))
+                             "points the angle was fitted to (red; grey with the reason when the sample failed a "
+                             "check) and the chord from the crest to the toe (orange)."))
     notes = []
     if summary.get("calibration"):
         notes.append(f"Powder parameters from the calibration {summary['calibration']}: "
@@ -148,5 +154,7 @@ def section(d, out_dir, prefix):
     missing = [f"{g['name']}: seeds {g['missing_seeds']}" for g in groups if g.get("missing_seeds")]
     if missing:
         notes.append("Not finished: " + "; ".join(missing) + ".")
-    return {"title": "Spreading study", "source": d, "figures": figures, "notes": notes,
+    # A study run with a fitted set carries the calibration's warnings: shown at the top, as there.
+    return {"title": "Spreading study", "source": d, "warnings": list(summary.get("calibration_warnings") or []),
+            "figures": figures, "notes": notes,
             "tables": tables(summary, spreading_table.case_rows(d))}

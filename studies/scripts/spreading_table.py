@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Markdown tables of a spreading study from its per-case results (DIR/cases/*/result.json), so it
 works while a study is still running or when only some seeds are in. Per case: the steady dynamic
-angle, the reservoir's mass fraction and mean diameter before/after, the bed's thickness, density
-and mean diameter at its start and end, the slope of the mean diameter along the bed, wall time.
+angle (five-point fit and chord; n/a without a plateau), the reservoir's mass fraction and mean
+diameter before/after, the bed's thickness, density and mean diameter at its start and end, the
+slope of the mean diameter along the bed, wall time.
 Then per (speed, gap): means and standard deviations over the seeds found.
 
     python3 studies/scripts/spreading_table.py DIR
@@ -40,7 +41,7 @@ def case_row(r):
     x_mm = [v * 1e3 for v in bed["x_centre_m"]]
     return {
         "case": r["case"], "speed": r["blade_speed_m_s"], "gap": r["layer_gap_m"], "seed": r["seed"],
-        "angle": heap.get("steady_angle_deg"),
+        "angle": heap.get("steady_angle_deg"), "chord": heap.get("steady_chord_angle_deg"),
         "res_frac": res["mass_fraction"], "pocket_frac": res.get("pocket_mass_fraction"),
         "d_before": res["mean_diameter_before_m"] * 1e6, "d_after": res["mean_diameter_after_m"] * 1e6,
         "t_start": statistics.mean(t[:3]), "t_end": statistics.mean(t[-3:]),
@@ -82,23 +83,23 @@ def group_cases(rows):
 
 def main(out_dir):
     rows = case_rows(out_dir)
-    print("| case | steady heap angle (deg) | reservoir mass left (of feedstock / of pocket) | reservoir D before -> after (um) "
+    print("| case | steady heap angle (deg) | steady chord angle (deg) | reservoir mass left (of feedstock / of pocket) | reservoir D before -> after (um) "
           "| bed thickness first/last 3 sub-regions (um) | rel. density first 3 / middle / last 3 | dD/dx along bed (um/mm) "
           "| bed particles | crushed | wall (min) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for c in rows:
-        print(f"| {c['case']} | {fmt(c['angle'])} | {c['res_frac']*100:.1f} % / {fmt(c['pocket_frac'] and c['pocket_frac']*100)} % "
+        print(f"| {c['case']} | {fmt(c['angle'])} | {fmt(c['chord'])} | {c['res_frac']*100:.1f} % / {fmt(c['pocket_frac'] and c['pocket_frac']*100)} % "
               f"| {c['d_before']:.2f} -> {c['d_after']:.2f} | {c['t_start']:.0f} / {c['t_end']:.0f} "
               f"| {c['rho_start']:.2f} / {c['rho_mid']:.2f} / {c['rho_end']:.2f} | {fmt(c['d_slope'], '%+.2f')} "
               f"| {c['bed_particles']} | {c['crushed']} | {c['wall']/60:.1f} |")
     print()
-    print("| speed (mm/s) | gap (um) | seeds | steady heap angle (deg) | reservoir mass left (%) | reservoir D after (um) "
-          "| thickness first/last 3 (um) | dD/dx (um/mm) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| speed (mm/s) | gap (um) | seeds | steady heap angle (deg) | steady chord angle (deg) | reservoir mass left (%) "
+          "| reservoir D after (um) | thickness first/last 3 (um) | dD/dx (um/mm) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for (u, g), cs in group_cases(rows).items():
         def ms(key, scale=1.0):
             return mean_std_text(cs, key, scale)
-        print(f"| {u*1e3:.0f} | {g*1e6:.0f} | {len(cs)} | {ms('angle')} | {ms('res_frac', 100)} | {ms('d_after')} "
+        print(f"| {u*1e3:.0f} | {g*1e6:.0f} | {len(cs)} | {ms('angle')} | {ms('chord')} | {ms('res_frac', 100)} | {ms('d_after')} "
               f"| {ms('t_start')} / {ms('t_end')} | {ms('d_slope')} |")
 
 
