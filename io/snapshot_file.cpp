@@ -2,9 +2,11 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <numeric>
 #include <system_error>
 
 #include "io/hdf5_handle.hpp"
@@ -50,6 +52,13 @@ void h5_string(hid_t object, const char* name, const std::string& text) {
   H5Handle type(detail::h5_string_type(), H5Tclose, "create a string type");
   const char* data = text.c_str();
   h5_attribute(object, name, type, &data);
+}
+
+// M of kXdmfConnectivity: the largest particle count of the final state and the snapshots.
+std::size_t connectivity_length(const ParticleState& final_state, const std::vector<StateSnapshot>& snapshots) {
+  std::size_t m = final_state.size();
+  for (const StateSnapshot& s : snapshots) m = std::max(m, s.state.size());
+  return m;
 }
 
 }  // namespace
@@ -99,6 +108,9 @@ void write_state_with_snapshots(const std::string& path, const ParticleState& fi
         h5_string(g, "stage", s.stage);
         for (const auto& [key, value] : s.numbers) h5_double(g, key.c_str(), value);
       }
+      std::vector<std::int64_t> index(connectivity_length(final_state, snapshots));
+      std::iota(index.begin(), index.end(), std::int64_t{0});
+      h5_array(file, kXdmfConnectivity, H5T_NATIVE_INT64, index.data(), index.size(), 1);
       detail::h5_check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + partial);
     }
     fs::rename(partial, path);
@@ -127,7 +139,8 @@ void write_result_files(const std::string& path, const Simulation& sim, const Pa
                       wall_mesh(sim.walls(), offsets, sim.settings().domain)});
   }
   const fs::path h5(path);
-  write_xdmf((h5.parent_path() / (h5.stem().string() + ".xmf")).string(), h5.filename().string(), frames);
+  write_xdmf((h5.parent_path() / (h5.stem().string() + ".xmf")).string(), h5.filename().string(), frames,
+             connectivity_length(final_state, snapshots));
 }
 
 }  // namespace pb::io

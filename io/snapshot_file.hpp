@@ -5,6 +5,9 @@
 //   /snapshots (attribute interval_s) / NNNNNN:
 //     position, velocity N x 3 float64, diameter N float64, id N int64 (sorted by id);
 //     attributes time_s, step, stage and the snapshot's own numbers (e.g. blade_front_x_m).
+//   /xdmf_connectivity  0, 1, ..., M - 1 int64, M the largest particle count of the final state
+//     and the snapshots: the particles' Polyvertex connectivity that the .xmf refers to
+//     (io/xdmf.hpp).
 #include <cstdint>
 #include <string>
 #include <utility>

@@ -26,6 +26,19 @@ void attribute(std::ostringstream& out, const char* name, const char* type, cons
   out << "        </Attribute>\n";
 }
 
+// The Polyvertex topology of N particles: entries 0..N-1 of the file's connectivity dataset.
+void polyvertex(std::ostringstream& out, const std::string& h5, std::size_t n, std::size_t connectivity_length) {
+  out << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">\n"
+      << "          <DataItem ItemType=\"HyperSlab\" Dimensions=\"" << n << "\" Type=\"HyperSlab\">\n"
+      << "            <DataItem Dimensions=\"3 1\" NumberType=\"Int\" Precision=\"8\" Format=\"XML\">0 1 " << n
+      << "</DataItem>\n"
+      << "            <DataItem Dimensions=\"" << connectivity_length
+      << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << h5 << ":" << kXdmfConnectivity
+      << "</DataItem>\n"
+      << "          </DataItem>\n"
+      << "        </Topology>\n";
+}
+
 void wall_grid(std::ostringstream& out, const TriangleMesh& m) {
   const std::size_t t = m.triangles.size(), v = m.vertices.size();
   out << "        <Grid Name=\"walls\" GridType=\"Uniform\">\n"
@@ -44,12 +57,17 @@ void wall_grid(std::ostringstream& out, const TriangleMesh& m) {
 
 }  // namespace
 
-std::string xdmf_text(const std::string& h5, const std::vector<XdmfFrame>& frames) {
+std::string xdmf_text(const std::string& h5, const std::vector<XdmfFrame>& frames,
+                      std::size_t connectivity_length) {
   std::ostringstream out;
   out.precision(17);
   out << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
       << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   for (const XdmfFrame& f : frames) {
+    if (f.particles > connectivity_length)
+      throw std::invalid_argument("xdmf: frame " + f.group + " has " + std::to_string(f.particles) +
+                                  " particles, the connectivity dataset only " +
+                                  std::to_string(connectivity_length));
     const std::string g = f.group.empty() || f.group.back() != '/' ? f.group + "/" : f.group;
     const bool walls = !f.walls.triangles.empty();
     if (walls)
@@ -57,9 +75,8 @@ std::string xdmf_text(const std::string& h5, const std::vector<XdmfFrame>& frame
           << "        <Time Value=\"" << f.time << "\"/>\n";
     out << "      <Grid Name=\"" << (walls ? std::string("particles") : g) << "\" GridType=\"Uniform\">\n";
     if (!walls) out << "        <Time Value=\"" << f.time << "\"/>\n";
-    out
-        << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << f.particles << "\"/>\n"
-        << "        <Geometry GeometryType=\"XYZ\">\n";
+    polyvertex(out, h5, f.particles, connectivity_length);
+    out << "        <Geometry GeometryType=\"XYZ\">\n";
     data_item(out, h5, g + "position", f.particles, 3, "Float", 8);
     out << "        </Geometry>\n";
     attribute(out, "diameter_m", "Scalar", h5, g + "diameter", f.particles, 1, "Float", 8);
@@ -75,8 +92,9 @@ std::string xdmf_text(const std::string& h5, const std::vector<XdmfFrame>& frame
   return out.str();
 }
 
-void write_xdmf(const std::string& path, const std::string& h5_file_name, const std::vector<XdmfFrame>& frames) {
-  const std::string text = xdmf_text(h5_file_name, frames);
+void write_xdmf(const std::string& path, const std::string& h5_file_name, const std::vector<XdmfFrame>& frames,
+                std::size_t connectivity_length) {
+  const std::string text = xdmf_text(h5_file_name, frames, connectivity_length);
   write_atomically(path, [&text](const std::string& tmp) {
     std::ofstream out(tmp);
     out << text;

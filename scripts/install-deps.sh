@@ -14,6 +14,11 @@ packages=(
 if [ "${POWDERBED_WITH_LIGGGHTS:-0}" = "1" ]; then
   packages+=(liggghts)
 fi
+# Optional: ParaView's pvbatch and Xvfb for scripts/check_paraview.py (the .xmf files in ParaView's
+# own readers); not needed to build or test.
+if [ "${POWDERBED_WITH_PARAVIEW:-0}" = "1" ]; then
+  packages+=(paraview xvfb)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
