@@ -11,6 +11,7 @@ struct CalibrateOptions {
   std::string config, out;
   std::vector<std::string> overrides;
   int threads = 0, parallel = 0;
+  bool quiet = false;  // no line per evaluation
 };
 
 // Loads and checks the config (InputError), runs the search, writes OUT/summary.json, prints the table.

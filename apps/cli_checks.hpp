@@ -33,4 +33,24 @@ inline CLI::Validator non_negative_number() {
   return detail::number_check("a number >= 0", [](double x) { return x >= 0.0; });
 }
 
+// A whole number in [lo, hi], checked on the text before CLI11 converts it: an unsigned option
+// would otherwise take "-5" as 2^64 - 5.
+inline CLI::Validator count_in(long long lo, long long hi) {
+  const std::string description = "a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
+  return CLI::Validator(
+      [lo, hi, description](std::string& text) -> std::string {
+        long long x = 0;
+        std::size_t used = 0;
+        try {
+          x = std::stoll(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (text.empty() || used != text.size() || x < lo || x > hi)
+          return "expected " + description + ", got '" + text + "'";
+        return "";
+      },
+      description);
+}
+
 }  // namespace pb::app

@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/bench_cpus.hpp"
+#include "apps/cli_checks.hpp"
 #include "apps/commands.hpp"
 #include "core/fnv1a.hpp"
 #include "core/simulation.hpp"
@@ -366,10 +367,16 @@ void run_bench(BenchOptions o) {
 void add_bench_command(CLI::App& app) {
   auto opts = std::make_shared<BenchOptions>();
   CLI::App* cmd = app.add_subcommand("bench", "Time the engine on the paper's settled spreading bed");
-  cmd->add_option("--particles", opts->particles, "Particles in the bed")->capture_default_str();
-  cmd->add_option("--steps", opts->steps, "Timed steps per run")->capture_default_str();
-  cmd->add_option("--threads", opts->threads, "Thread counts to time")->capture_default_str();
-  cmd->add_option("--repeats", opts->repeats, "Runs per case (the median is reported)")->capture_default_str();
+  // Bounds: a bed the size of the machine's memory at most (about 320 B a particle in the
+  // engine), a run that ends, a thread count the OpenMP runtime accepts.
+  cmd->add_option("--particles", opts->particles, "Particles in the bed")
+      ->check(count_in(1, 20'000'000))
+      ->capture_default_str();
+  cmd->add_option("--steps", opts->steps, "Timed steps per run")->check(count_in(1, 1'000'000'000))->capture_default_str();
+  cmd->add_option("--threads", opts->threads, "Thread counts to time")->check(count_in(1, 4096))->capture_default_str();
+  cmd->add_option("--repeats", opts->repeats, "Runs per case (the median is reported)")
+      ->check(count_in(1, 1000))
+      ->capture_default_str();
   cmd->add_option("--seed", opts->seed, "Seed of the fill")->capture_default_str();
   cmd->add_option("--replicas", opts->replicas,
                   "Copies of the settled bed side by side along the periodic width (a wider bed)")

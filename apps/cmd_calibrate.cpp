@@ -7,7 +7,14 @@
 #include <filesystem>
 #include <memory>
 
+#include <chrono>
+#include <cmath>
+#include <string>
+
 #include "apps/calibrate_command.hpp"
+#include "apps/cli_checks.hpp"
+#include "apps/cli_options.hpp"
+#include "io/yaml_reader.hpp"
 #include "calibration/calibrate_config.hpp"
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
@@ -17,20 +24,38 @@ namespace fs = std::filesystem;
 
 namespace pb::app {
 
+namespace {
+// One line per finished evaluation: "evaluation 3 (newton): sliding_friction 0.482,
+// cohesion_energy_density 7.63e+04 -> repose 26.81, slip 40.65 deg; 246 s; 1181 s in all".
+void print_evaluation_line(const calibration::CalibrateSettings& s, const calibration::Evaluation& e, double elapsed) {
+  std::string values;
+  for (std::size_t i = 0; i < e.x.size() && i < s.parameters.size(); ++i)
+    values += (i ? ", " : "") + s.parameters[i].name + " " + io::format_number(e.x[i]);
+  const auto angle = [](double a) { return std::isfinite(a) ? io::format_number(std::round(a * 100) / 100) : std::string("-"); };
+  std::fprintf(stderr, "powderbed: calibrate: evaluation %d (%s%s): %s -> repose %s, slip %s deg; %.0f s; %.0f s in all\n",
+               e.index, e.phase.c_str(), e.reused ? ", reused" : "", values.c_str(), angle(e.mean[0]).c_str(),
+               angle(e.mean[1]).c_str(), e.wall_time, elapsed);
+}
+}  // namespace
+
 void run_calibrate(const CalibrateOptions& o) {
   calibration::CalibrateConfig c = calibration::load_calibrate_config(o.config, o.overrides);
-  if (fs::exists(o.out) && !fs::is_directory(o.out))
-    throw io::InputError(io::Location{o.out, "--out", 0}, "a directory", "an existing file");
+  check_output_dir(o.out);
   if (o.threads > 0) c.settings.threads = o.threads;
   if (o.parallel > 0) c.settings.parallel_evaluations = o.parallel;
   fs::create_directories(o.out);
   const parallel::World world = parallel::world();
   const std::string ranks = world.size > 1 ? " on each of " + std::to_string(world.size) + " MPI ranks" : "";
-  if (world.rank == 0)
+  if (world.rank == 0 && !o.quiet)
     std::fprintf(stderr, "powderbed: calibrate: %s, %zu free parameter(s), %zu seed(s), %d evaluation(s) at once%s\n",
                  calibration::to_string(c.settings.strategy), c.settings.parameters.size(), c.settings.seeds.size(),
                  c.settings.parallel_evaluations, ranks.c_str());
-  const auto r = calibration::calibrate(c.settings, calibration::make_experiment_angles(c), o.out);
+  const auto start = std::chrono::steady_clock::now();
+  const auto on_evaluation = [&](const calibration::Evaluation& e) {
+    if (o.quiet || world.rank != 0) return;
+    print_evaluation_line(c.settings, e, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  };
+  const auto r = calibration::calibrate(c.settings, calibration::make_experiment_angles(c), o.out, on_evaluation);
   if (world.rank != 0) return;
   nlohmann::json j = calibration::calibration_summary(c.settings, r);
   j["mpi_ranks"] = world.size;
@@ -49,13 +74,12 @@ void add_calibrate_command(CLI::App& app) {
   auto o = std::make_shared<CalibrateOptions>();
   CLI::App* cmd = app.add_subcommand("calibrate", "Fit material parameters to the angles of repose and slipping");
   cmd->add_option("config", o->config, "Calibration config (YAML), e.g. data/quick/calibrate.yaml")->required();
-  cmd->add_option("--out", o->out, "Output directory (evaluations are reused from it on a rerun)")->required();
-  cmd->add_option("--set", o->overrides, "Override a config value, e.g. --set search.max_evaluations=5")
-      ->allow_extra_args(false)
-      ->type_name("KEY=VALUE");
-  cmd->add_option("--threads", o->threads, "OpenMP threads in all (default: all)")->check(CLI::Range(1, 4096));
+  add_out_option(cmd, o->out, "Output directory (evaluations are reused from it on a rerun)");
+  add_set_option(cmd, o->overrides, "search.max_evaluations=5");
+  add_threads_option(cmd, o->threads, "OpenMP threads in all (default: all)");
   cmd->add_option("--parallel", o->parallel, "Experiment runs at once (threads are shared among them)")
-      ->check(CLI::Range(1, 4096));
+      ->check(count_in(1, 4096));
+  cmd->add_flag("--quiet", o->quiet, "No line per evaluation on stderr");
   cmd->callback([o] { run_calibrate(*o); });
 }
 

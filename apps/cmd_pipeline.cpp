@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "apps/calibrate_command.hpp"
+#include "apps/cli_options.hpp"
 #include "apps/pipeline_command.hpp"
 #include "apps/report_command.hpp"
 #include "apps/spread_command.hpp"
@@ -25,9 +26,27 @@ namespace {
 
 struct PipelineOptions {
   std::string config, out;
+  std::vector<std::string> overrides;  // calibration.KEY=VALUE or spreading.KEY=VALUE
   int threads = 0;
   bool quiet = false;
+  double progress_interval = 10.0;
 };
+
+// --set calibration.KEY=VALUE goes to the calibration file, --set spreading.KEY=VALUE to the
+// study file, after the pipeline file's own `set:` lists.
+void route_overrides(const std::vector<std::string>& overrides, PipelineConfig& p) {
+  for (const std::string& o : overrides) {
+    const std::size_t dot = o.find('.');
+    const std::string stage = dot == std::string::npos ? "" : o.substr(0, dot);
+    if (stage == "calibration")
+      p.calibration_overrides.push_back(o.substr(dot + 1));
+    else if (stage == "spreading")
+      p.spreading_overrides.push_back(o.substr(dot + 1));
+    else
+      throw io::InputError(io::Location{"--set", o.substr(0, o.find('=')), 0, true},
+                           "a key of a stage: calibration.KEY=VALUE or spreading.KEY=VALUE", "'" + o + "'");
+  }
+}
 
 // `file` relative to the pipeline file's folder (an absolute path is taken as it is).
 std::string stage_file(const io::MapReader& m, const std::string& pipeline_file, const char* what) {
@@ -57,9 +76,8 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 }
 
 void run_pipeline(const PipelineOptions& o) {
-  const PipelineConfig p = load_pipeline_config(o.config);
-  if (fs::exists(o.out) && !fs::is_directory(o.out))
-    throw io::InputError(io::Location{o.out, "--out", 0}, "a directory", "an existing file");
+  PipelineConfig p = load_pipeline_config(o.config, o.overrides);
+  check_output_dir(o.out);
   const fs::path out(o.out);
   fs::create_directories(out);
   const auto start = std::chrono::steady_clock::now();
@@ -77,6 +95,7 @@ void run_pipeline(const PipelineOptions& o) {
   c.out = (out / "calibration").string();
   c.overrides = p.calibration_overrides;
   c.threads = o.threads;
+  c.quiet = o.quiet;
   run_calibrate(c);
   record["calibration"]["wall_time_s"] = seconds_since(start);
 
@@ -91,6 +110,7 @@ void run_pipeline(const PipelineOptions& o) {
   s.calibration = c.out;
   s.threads = o.threads;
   s.quiet = o.quiet;
+  s.progress_interval = o.progress_interval;
   run_spread(s);
   record["spreading"]["wall_time_s"] = seconds_since(spread_start);
 
@@ -108,7 +128,7 @@ void run_pipeline(const PipelineOptions& o) {
 
 }  // namespace
 
-PipelineConfig load_pipeline_config(const std::string& path) {
+PipelineConfig load_pipeline_config(const std::string& path, const std::vector<std::string>& overrides) {
   const io::YamlDocument doc = io::load_yaml_file(path);
   const io::MapReader root = io::MapReader::root(doc);
   root.allow_only({"description", "calibration", "spreading"});
@@ -122,6 +142,7 @@ PipelineConfig load_pipeline_config(const std::string& path) {
   p.calibration_overrides = stage_overrides(cal);
   p.spreading_file = stage_file(spr, path, "spreading study");
   p.spreading_overrides = stage_overrides(spr);
+  route_overrides(overrides, p);
   // Check both configs now, so that a mistake in the spreading file does not surface after a
   // calibration of hours. The fitted parameters are applied later; here the file's own values stand.
   calibration::load_calibrate_config(p.calibration_file, p.calibration_overrides);
@@ -134,9 +155,10 @@ void add_pipeline_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "pipeline", "Calibrate, run the spreading study with the fitted set, write the report (DIR/report)");
   cmd->add_option("config", o->config, "Pipeline file (YAML), e.g. data/quick/pipeline.yaml")->required();
-  cmd->add_option("--out", o->out, "Output directory (finished evaluations and cases are reused)")->required();
-  cmd->add_option("--threads", o->threads, "OpenMP threads in all (default: all)")->check(CLI::Range(1, 4096));
-  cmd->add_flag("--quiet", o->quiet, "No progress lines of the spreading study on stderr");
+  add_out_option(cmd, o->out, "Output directory (finished evaluations and cases are reused)");
+  add_set_option(cmd, o->overrides, "calibration.seeds=[1] or spreading.sweep.seeds=[1]");
+  add_threads_option(cmd, o->threads, "OpenMP threads in all (default: all)");
+  add_progress_options(cmd, o->quiet, o->progress_interval);
   cmd->callback([o] { run_pipeline(*o); });
 }
 

@@ -9,6 +9,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_options.hpp"
 #include "apps/calibration_commands.hpp"
 #include "calibration/config.hpp"
 #include "io/hdf5_writer.hpp"
@@ -28,6 +29,7 @@ struct ReposeOptions {
   std::vector<std::string> overrides;
   int threads = 0;
   bool quiet = false;
+  double progress_interval = 10.0;
 };
 
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
@@ -87,15 +89,14 @@ nlohmann::json make_summary(const ReposeOptions& o, const calibration::ReposeCon
 
 void run(const ReposeOptions& o) {
   const calibration::ReposeConfig c = calibration::load_repose_config(o.config, o.overrides);
-  if (fs::exists(o.out) && !fs::is_directory(o.out))
-    throw io::InputError(io::Location{o.out, "--out", 0}, "a directory", "an existing file");
+  check_output_dir(o.out);
   if (o.threads > 0) omp_set_num_threads(o.threads);
   const std::size_t count = calibration::repose_particle_count(c.powder, c.setup);
   if (!o.quiet)
     std::fprintf(stderr, "powderbed: repose: %zu particles over a %.4g mm base, seed %llu, %d thread(s)\n", count,
                  c.setup.base_diameter * 1e3, static_cast<unsigned long long>(c.seed), omp_get_max_threads());
   // The settling stops at rest, at the latest after max_time: the total is an upper bound.
-  io::Progress progress("powderbed repose", c.setup.settle.max_time, 0.0, o.quiet);
+  io::Progress progress("powderbed repose", c.setup.settle.max_time, 0.0, o.quiet, o.progress_interval);
   progress.set_upper_bound();
   std::int64_t last_step = 0;
   const auto on_progress = [&](const Simulation& sim, double t, double ke) {
@@ -128,13 +129,10 @@ void add_repose_command(CLI::App& app) {
   auto o = std::make_shared<ReposeOptions>();
   CLI::App* cmd = app.add_subcommand("repose", "Angle of repose by the cloud method; write DIR/summary.json, DIR/final.h5");
   cmd->add_option("config", o->config, "Repose config (YAML, SI units), e.g. data/paper/repose.yaml")->required();
-  cmd->add_option("--out", o->out, "Output directory (created after the config is validated)")->required();
-  cmd->add_option("--set", o->overrides,
-                  "Override a config value, e.g. --set materials.powder.sliding_friction=0.5 (repeatable)")
-      ->allow_extra_args(false)
-      ->type_name("KEY=VALUE");
-  cmd->add_option("--threads", o->threads, "OpenMP threads (default: all)")->check(CLI::Range(1, 4096));
-  cmd->add_flag("--quiet", o->quiet, "No progress lines on stderr");
+  add_out_option(cmd, o->out, "Output directory (created after the config is validated)");
+  add_set_option(cmd, o->overrides, "materials.powder.sliding_friction=0.5");
+  add_threads_option(cmd, o->threads);
+  add_progress_options(cmd, o->quiet, o->progress_interval);
   cmd->callback([o] { run(*o); });
 }
 

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_checks.hpp"
+#include "apps/cli_options.hpp"
 #include "apps/commands.hpp"
 #include "io/checkpoint_file.hpp"
 #include "io/hdf5_writer.hpp"
@@ -38,6 +39,7 @@ struct RunOptions {
   double progress_interval = 10.0;  // wall s between progress lines when stderr is not a terminal
   double checkpoint_every = 300.0;  // wall s between checkpoints; 0: none
   bool resume = false;
+  bool force = false;  // overwrite another scene's finished result in DIR
 };
 
 // A resumed run adds its time and work to what the checkpoint recorded, so the summary describes
@@ -165,9 +167,17 @@ void print_report(const nlohmann::json& s, const fs::path& out) {
 }
 
 // The output directory may exist (results are replaced atomically) but must not be a file.
-void check_output_dir(const RunOptions& opts) {
-  if (fs::exists(opts.out) && !fs::is_directory(opts.out))
-    throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory", "an existing file");
+bool finished_in(const fs::path& out, const io::SceneConfig& scene);
+
+// DIR must be writable; a finished result of another scene in it is kept unless --force (a
+// rerun of the same scene replaces its own result).
+void check_run_output_dir(const RunOptions& opts, const io::SceneConfig& scene) {
+  const fs::path out(opts.out);
+  if (!opts.force && fs::exists(out / "summary.json") && !finished_in(out, scene))
+    throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory without another scene's result",
+                         "one that holds the finished result of another scene or other --set values "
+                         "(choose another --out, or --force to overwrite it)");
+  check_output_dir(opts.out);
 }
 
 void print_warnings(const io::SceneConfig& scene) {
@@ -213,7 +223,7 @@ bool resume_from_checkpoint(const fs::path& path, const io::SceneConfig& scene, 
 void run_scene(const RunOptions& opts) {
   const Clock::time_point setup_start = Clock::now();
   const io::SceneConfig scene = io::load_scene(opts.scene, opts.overrides);
-  check_output_dir(opts);
+  check_run_output_dir(opts, scene);
   const fs::path out(opts.out);
   if (opts.resume && finished_in(out, scene)) {
     if (!opts.quiet) std::fprintf(stderr, "powderbed run: %s is finished; nothing to resume\n", opts.out.c_str());
@@ -262,20 +272,10 @@ void add_run_command(CLI::App& app) {
   auto opts = std::make_shared<RunOptions>();
   CLI::App* cmd = app.add_subcommand("run", "Run a scene file; write DIR/final.h5 and DIR/summary.json");
   cmd->add_option("scene", opts->scene, "Scene file (YAML, SI units)")->required();
-  cmd->add_option("--out", opts->out, "Output directory (created after the scene is validated)")
-      ->required();
-  cmd->add_option("--set", opts->overrides,
-                  "Override a scene value before validation, e.g. --set duration=0.01 "
-                  "(repeatable; KEY is a dotted path such as walls[0].velocity)")
-      ->allow_extra_args(false)
-      ->type_name("KEY=VALUE");
-  cmd->add_option("--threads", opts->threads, "OpenMP threads (default: all)")
-      ->check(CLI::Range(1, 4096));
-  cmd->add_flag("--quiet", opts->quiet, "No progress lines on stderr");
-  cmd->add_option("--progress-interval", opts->progress_interval,
-                  "Wall seconds between progress lines when stderr is not a terminal")
-      ->check(positive_number())
-      ->capture_default_str();
+  add_out_option(cmd, opts->out, "Output directory (created after the scene is validated)");
+  add_set_option(cmd, opts->overrides, "duration=0.01 (KEY is a dotted path such as walls[0].velocity)");
+  add_threads_option(cmd, opts->threads);
+  add_progress_options(cmd, opts->quiet, opts->progress_interval);
   cmd->add_option("--checkpoint-every", opts->checkpoint_every,
                   "Wall seconds between checkpoints (DIR/checkpoint.h5, removed when the run "
                   "finishes); 0: none")
@@ -284,6 +284,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--resume", opts->resume,
                 "Continue from DIR/checkpoint.h5 (bit-identical to an uninterrupted run); "
                 "without one, start from the beginning");
+  cmd->add_flag("--force", opts->force, "Overwrite the finished result of another scene in DIR");
   cmd->callback([opts] { run_scene(*opts); });
 }
 

@@ -8,6 +8,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_options.hpp"
 #include "apps/calibration_commands.hpp"
 #include "calibration/config.hpp"
 #include "io/hdf5_writer.hpp"
@@ -26,6 +27,7 @@ struct SlipOptions {
   std::vector<std::string> overrides;
   int threads = 0;
   bool quiet = false;
+  double progress_interval = 10.0;
 };
 
 // The ramp's samples as columns (one array per quantity).
@@ -108,20 +110,19 @@ nlohmann::json make_summary(const SlipOptions& o, const calibration::SlipConfig&
 
 void run(const SlipOptions& o) {
   const calibration::SlipConfig c = calibration::load_slip_config(o.config, o.overrides);
-  if (fs::exists(o.out) && !fs::is_directory(o.out))
-    throw io::InputError(io::Location{o.out, "--out", 0}, "a directory", "an existing file");
+  check_output_dir(o.out);
   if (o.threads > 0) omp_set_num_threads(o.threads);
   if (!o.quiet)
     std::fprintf(stderr, "powderbed: slip: %zu particles, %.3g mean diameters thick, seed %llu, %d thread(s)\n",
                  calibration::slip_particle_count(c.powder, c.setup), c.setup.layer.thickness_diameters,
                  static_cast<unsigned long long>(c.seed), omp_get_max_threads());
   const auto start = std::chrono::steady_clock::now();
-  double next = 5.0;
+  double next = o.progress_interval;
   const auto progress = [&](const Simulation& sim, double t, double ke) {
     if (o.quiet) return;
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (wall < next) return;
-    next = wall + 5.0;
+    next = wall + o.progress_interval;
     std::fprintf(stderr, "powderbed: slip: t = %.4g s simulated, %zu particles, kinetic energy %.3g J/particle\n", t,
                  sim.particles().size(), ke);
   };
@@ -153,13 +154,10 @@ void add_slip_command(CLI::App& app) {
   auto o = std::make_shared<SlipOptions>();
   CLI::App* cmd = app.add_subcommand("slip", "Slipping angle of a thin layer on a tilted plate; write DIR/summary.json, DIR/final.h5");
   cmd->add_option("config", o->config, "Slip config (YAML, SI units), e.g. data/paper/slip.yaml")->required();
-  cmd->add_option("--out", o->out, "Output directory (created after the config is validated)")->required();
-  cmd->add_option("--set", o->overrides,
-                  "Override a config value, e.g. --set materials.powder.sliding_friction=0.5 (repeatable)")
-      ->allow_extra_args(false)
-      ->type_name("KEY=VALUE");
-  cmd->add_option("--threads", o->threads, "OpenMP threads (default: all)")->check(CLI::Range(1, 4096));
-  cmd->add_flag("--quiet", o->quiet, "No progress lines on stderr");
+  add_out_option(cmd, o->out, "Output directory (created after the config is validated)");
+  add_set_option(cmd, o->overrides, "materials.powder.sliding_friction=0.5");
+  add_threads_option(cmd, o->threads);
+  add_progress_options(cmd, o->quiet, o->progress_interval);
   cmd->callback([o] { run(*o); });
 }
 

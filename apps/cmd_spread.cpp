@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cli_options.hpp"
 #include "apps/cli_checks.hpp"
 #include "apps/spread_command.hpp"
 #include "io/input_error.hpp"
@@ -67,6 +68,7 @@ void run_spread(const SpreadOptions& opts) {
     print_report(summary, o, opts.out);
     return;
   }
+  check_output_dir(opts.out);
   fs::create_directories(opts.out);
   studies::SweepOptions so;
   so.out_dir = opts.out;
@@ -91,22 +93,15 @@ void add_spread_command(CLI::App& app) {
       "Spreading study: blade speeds x layer gaps x seeds; writes DIR/summary.json and DIR/cases/*");
   cmd->add_option("config", opts->config, "Study file (YAML, SI units), e.g. data/quick/spreading.yaml")
       ->required();
-  cmd->add_option("--out", opts->out, "Output directory (finished cases in it are skipped)")->required();
-  cmd->add_option("--set", opts->overrides,
-                  "Override a config value, e.g. --set sweep.seeds=1 (repeatable; dotted KEY)")
-      ->allow_extra_args(false)
-      ->type_name("KEY=VALUE");
+  add_out_option(cmd, opts->out, "Output directory (finished cases in it are skipped)");
+  add_set_option(cmd, opts->overrides, "sweep.seeds=1");
   cmd->add_option("--calibration", opts->calibration,
                   "Calibration result folder: DIR/summary.json's `parameters` set materials.powder");
-  cmd->add_option("--threads", opts->threads, "Threads of this process (default: all)")
-      ->check(positive_number());
+  add_threads_option(cmd, opts->threads, "Threads of this process (default: all)");
   cmd->add_option("--jobs", opts->jobs,
                   "Cases run at once, sharing the threads (default: one case per thread)")
-      ->check(positive_number());
-  cmd->add_option("--progress-interval", opts->progress_interval, "Wall seconds between progress lines")
-      ->check(positive_number())
-      ->capture_default_str();
-  cmd->add_flag("--quiet", opts->quiet, "No progress lines on stderr");
+      ->check(count_in(1, 4096));
+  add_progress_options(cmd, opts->quiet, opts->progress_interval);
   cmd->add_flag("--aggregate-only", opts->aggregate_only,
                 "Run nothing: write DIR/summary.json from the finished cases in DIR (missing seeds listed)");
   cmd->callback([opts] { run_spread(*opts); });

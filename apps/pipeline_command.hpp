@@ -22,7 +22,8 @@ struct PipelineConfig {
 };
 
 // Reads FILE.yaml and checks it and the two configs it names (InputError: one line, exit 2).
-PipelineConfig load_pipeline_config(const std::string& path);
+// overrides: --set calibration.KEY=VALUE or spreading.KEY=VALUE, applied after the file's own `set:` lists.
+PipelineConfig load_pipeline_config(const std::string& path, const std::vector<std::string>& overrides = {});
 
 void add_pipeline_command(CLI::App& app);
 

@@ -40,10 +40,11 @@ void validate(const CalibrateSettings& s) {
   if (s.parallel_evaluations < 1) throw std::invalid_argument("calibration: parallel evaluations < 1");
 }
 
-CalibrateResult calibrate(const CalibrateSettings& s, const AnglesFn& angles, const std::string& out_dir) {
+CalibrateResult calibrate(const CalibrateSettings& s, const AnglesFn& angles, const std::string& out_dir,
+                          const EvaluationObserver& on_evaluation) {
   validate(s);
   const auto start = std::chrono::steady_clock::now();
-  detail::EvaluationStore store(s, angles, out_dir);
+  detail::EvaluationStore store(s, angles, out_dir, on_evaluation);
   CalibrateResult r;
   switch (s.strategy) {
     case Strategy::grid: detail::run_grid(store, r); break;

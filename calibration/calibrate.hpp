@@ -111,7 +111,11 @@ double calibration_objective(const CalibrateSettings& s, const std::array<double
 // Throws std::invalid_argument on inconsistent settings.
 void validate(const CalibrateSettings& s);
 
+// Called once an evaluation is done (computed or reused), on every MPI rank; a progress line.
+using EvaluationObserver = std::function<void(const Evaluation&)>;
+
 // Runs the search; out_dir empty: nothing stored, nothing reused.
-CalibrateResult calibrate(const CalibrateSettings& s, const AnglesFn& angles, const std::string& out_dir);
+CalibrateResult calibrate(const CalibrateSettings& s, const AnglesFn& angles, const std::string& out_dir,
+                          const EvaluationObserver& on_evaluation = {});
 
 }  // namespace pb::calibration

@@ -59,6 +59,7 @@ EvaluationStore::Batch EvaluationStore::prepare(const std::vector<std::vector<do
       e = hit->second;
       e.reused = true;
       e.phase = phase;
+      notify(e);
       continue;
     }
     e.index = next_index_++;
@@ -100,6 +101,7 @@ void EvaluationStore::run_local(Batch& b) {
         if (--b.remaining[task.point] == 0 && b.whole[task.point]) {
           finish(e);
           store(e);
+          notify(e);
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -148,6 +150,7 @@ void EvaluationStore::gather(Batch& b) {
     Evaluation& e = b.out[i];
     finish(e);
     if (!b.whole[i] && block_owner(t, n, world_.size) == world_.rank) store(e);
+    if (!b.whole[i]) notify(e);
     stored_[key(e.x)] = e;
   }
 }

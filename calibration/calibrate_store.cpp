@@ -18,8 +18,9 @@ namespace fs = std::filesystem;
 
 namespace pb::calibration::detail {
 
-EvaluationStore::EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::string out_dir)
-    : s_(s), world_(parallel::world()), fn_(std::move(fn)), out_(std::move(out_dir)) {
+EvaluationStore::EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::string out_dir,
+                                 EvaluationObserver observer)
+    : s_(s), world_(parallel::world()), fn_(std::move(fn)), out_(std::move(out_dir)), observer_(std::move(observer)) {
   load();
   // Ranks that read different stores would split different batches: every rank must see the same
   // OUT (a file system shared by all), and none may write before all have read it.

@@ -19,7 +19,7 @@ namespace pb::calibration::detail {
 
 class EvaluationStore {
  public:
-  EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::string out_dir);
+  EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::string out_dir, EvaluationObserver observer = {});
   // Evaluates every point (u coordinates), reusing stored ones; parallel over (point, seed) tasks,
   // on threads and over MPI ranks. Every rank must call it with the same points.
   std::vector<Evaluation> evaluate(const std::vector<std::vector<double>>& u, const std::string& phase);
@@ -50,6 +50,10 @@ class EvaluationStore {
   parallel::World world_;
   AnglesFn fn_;
   std::string out_;
+  EvaluationObserver observer_;
+  void notify(const Evaluation& e) const {
+    if (observer_) observer_(e);
+  }
   std::map<std::string, Evaluation> stored_;
   std::vector<Evaluation> history_;
   int next_index_ = 0, computed_ = 0, reused_ = 0;

@@ -171,6 +171,37 @@ std::vector<std::string> MapReader::keys() const {
   return out;
 }
 
+namespace {
+// Levenshtein distance: the fewest one-character insertions, deletions or substitutions.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// " (did you mean 'sliding_friction'?)" for the nearest allowed key, when it is near: a typo
+// changes a few characters, a third of the key at most.
+std::string nearest_key_hint(const std::string& name, std::initializer_list<const char*> allowed) {
+  std::string best;
+  std::size_t best_distance = std::string::npos;
+  for (const char* a : allowed) {
+    const std::size_t d = edit_distance(name, a);
+    if (d < best_distance) best_distance = d, best = a;
+  }
+  const std::size_t limit = std::max<std::size_t>(2, name.size() / 3);
+  return best_distance <= limit ? " (did you mean '" + best + "'?)" : "";
+}
+}  // namespace
+
 void MapReader::allow_only(std::initializer_list<const char*> allowed) const {
   std::set<std::string> seen;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
@@ -179,7 +210,7 @@ void MapReader::allow_only(std::initializer_list<const char*> allowed) const {
     const bool known = std::any_of(allowed.begin(), allowed.end(),
                                    [&](const char* a) { return name == a; });
     if (!it->first.IsScalar() || !known)
-      throw InputError(where, "one of " + join(allowed), "unknown key '" + name + "'");
+      throw InputError(where, "one of " + join(allowed), "unknown key '" + name + "'" + nearest_key_hint(name, allowed));
     if (!seen.insert(name).second)
       throw InputError(where, "each key once", "'" + name + "' again");
   }

@@ -365,3 +365,76 @@ TEST(cli_state_file, RoundTripIncludingAnEmptyState) {
 }
 
 }  // namespace
+
+// Counts that must be positive are checked on the text before anything runs: an unsigned option
+// would take "-5" as 2^64 - 5 and a repeat count of 0 leaves no run to take the median of.
+TEST_F(cli_run, BenchRefusesCountsOutOfRangeBeforeItStarts) {
+  for (const std::string flag : {"--repeats 0", "--particles -5", "--steps -10", "--threads 0", "--threads 1 0",
+                                 "--particles 5x", "--steps 1e3"}) {
+    EXPECT_EQ(run("bench " + flag + " --cache '" + dir_.string() + "' --json '" + (dir_ / "b.json").string() + "'"), 2)
+        << flag;
+    const std::string name = flag.substr(0, flag.find(' '));
+    EXPECT_NE(err_.find(name + ": expected a whole number"), std::string::npos) << flag << ": " << err_;
+    EXPECT_EQ(lines_of(err_).size(), 1u) << err_;
+    EXPECT_FALSE(fs::exists(dir_ / "b.json")) << flag;
+  }
+}
+
+// A finished result of another scene in DIR is kept: a second run with other values refuses
+// (exit 2, nothing overwritten) unless --force; the same scene may run again into its own DIR.
+TEST_F(cli_run, RunKeepsAnotherScenesResultUnlessForced) {
+  const std::string scene = write("tiny.yaml", tiny_scene);
+  const fs::path out = dir_ / "results";
+  ASSERT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet --threads 1"), 0) << err_;
+  ASSERT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet --threads 1"), 0) << err_;
+  const std::string first = read_text(out / "summary.json");
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet --threads 1 --set duration=1.0e-4"), 2);
+  EXPECT_NE(err_.find("--force"), std::string::npos) << err_;
+  EXPECT_EQ(lines_of(err_).size(), 1u) << err_;
+  EXPECT_EQ(read_text(out / "summary.json"), first) << "the first result is left as it was";
+  ASSERT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet --threads 1 --set duration=1.0e-4 --force"), 0)
+      << err_;
+  EXPECT_NE(read_text(out / "summary.json").find("1.0e-4"), std::string::npos);
+}
+
+// A misspelt key names the nearest valid one; a key far from every valid one gets no guess.
+TEST_F(cli_run, AnUnknownKeySuggestsTheNearestValidOne) {
+  const std::string scene = write("tiny.yaml", tiny_scene);
+  const std::string out = (dir_ / "results").string();
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out + "' --set materials.powder.sliding_fricton=0.5"), 2);
+  EXPECT_NE(err_.find("did you mean 'sliding_friction'?"), std::string::npos) << err_;
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out + "' --set materials.powder.zzz=0.5"), 2);
+  EXPECT_EQ(err_.find("did you mean"), std::string::npos) << err_;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+// Every command that writes DIR tries it before it computes: an --out that cannot be created
+// fails at once, naming --out, the path and the reason.
+TEST_F(cli_run, AnOutputFolderThatCannotBeMadeFailsBeforeAnyComputing) {
+  const std::string source = POWDERBED_SOURCE_DIR;
+  const std::string bad = (dir_ / "a-file" / "sub").string();
+  write("a-file", "not a folder\n");
+  for (const std::string& cmd : {"slip " + source + "/data/quick/slip.yaml", "repose " + source + "/data/quick/repose.yaml",
+                                "calibrate " + source + "/data/quick/calibrate.yaml",
+                                "spread " + source + "/data/quick/spreading.yaml",
+                                "run '" + write("tiny.yaml", tiny_scene) + "'"}) {
+    EXPECT_EQ(run(cmd + " --out '" + bad + "' --quiet"), 2) << cmd;
+    EXPECT_NE(err_.find(bad + ": --out: expected a directory that can be created"), std::string::npos) << cmd << ": " << err_;
+    EXPECT_EQ(lines_of(err_).size(), 1u) << cmd << ": " << err_;
+  }
+}
+
+// pipeline --set goes to a stage by its first key: calibration.KEY or spreading.KEY, checked
+// against that stage's file before anything runs.
+TEST_F(cli_run, PipelineSetGoesToTheStageItNames) {
+  const std::string pipeline = std::string(POWDERBED_SOURCE_DIR) + "/data/quick/pipeline.yaml";
+  const std::string out = (dir_ / "p").string();
+  EXPECT_EQ(run("pipeline " + pipeline + " --out '" + out + "' --set seeds=[2]"), 2);
+  EXPECT_NE(err_.find("calibration.KEY=VALUE or spreading.KEY=VALUE"), std::string::npos) << err_;
+  EXPECT_EQ(run("pipeline " + pipeline + " --out '" + out + "' --set calibration.search.max_evaluation=3"), 2);
+  EXPECT_NE(err_.find("calibrate.yaml: search.max_evaluation (from --set)"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("did you mean 'max_evaluations'?"), std::string::npos) << err_;
+  EXPECT_EQ(run("pipeline " + pipeline + " --out '" + out + "' --set spreading.sweep.seeds=oops"), 2);
+  EXPECT_NE(err_.find("spreading.yaml: sweep.seeds (from --set)"), std::string::npos) << err_;
+  EXPECT_FALSE(fs::exists(out));
+}
