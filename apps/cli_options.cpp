@@ -37,6 +37,26 @@ void add_progress_options(CLI::App* cmd, bool& quiet, double& progress_interval)
 }
 
 namespace {
+std::string recorded_command_line;
+
+std::string shell_quoted(const std::string& a) {
+  if (!a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./=:,+@%") ==
+                        std::string::npos)
+    return a;
+  std::string q = "'";
+  for (char ch : a) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+}  // namespace
+
+void set_command_line(int argc, char** argv) {
+  recorded_command_line.clear();
+  for (int i = 0; i < argc; ++i) recorded_command_line += (i ? " " : "") + shell_quoted(argv[i]);
+}
+
+const std::string& command_line() { return recorded_command_line; }
+
+namespace {
 [[noreturn]] void refuse(const std::string& out, const std::string& expected, const std::string& got) {
   throw io::InputError(io::Location{out, "--out", 0}, expected, got);
 }

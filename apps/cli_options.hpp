@@ -16,6 +16,10 @@ void add_set_option(CLI::App* cmd, std::vector<std::string>& overrides, const st
 void add_threads_option(CLI::App* cmd, int& threads, const std::string& help = "OpenMP threads (default: all)");
 void add_progress_options(CLI::App* cmd, bool& quiet, double& progress_interval);
 
+// The command line as typed (arguments shell-quoted where needed), recorded in the summaries.
+void set_command_line(int argc, char** argv);
+const std::string& command_line();
+
 // Tries OUT: creates it if needed, writes and removes a probe file in it, and removes again what
 // it created, so a command that cannot write its results fails before it computes them, and one
 // that fails later on its input leaves nothing behind. Throws io::InputError naming --out, the

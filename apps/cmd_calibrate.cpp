@@ -25,14 +25,23 @@ namespace fs = std::filesystem;
 namespace pb::app {
 
 namespace {
-// One line per finished evaluation: "evaluation 3 (newton): sliding_friction 0.482,
-// cohesion_energy_density 7.63e+04 -> repose 26.81, slip 40.65 deg; 246 s; 1181 s in all".
+// One line per finished evaluation: "evaluation 3 (newton): sliding_friction 0.4823,
+// cohesion_energy_density 7.628e+04 -> repose 26.84, slip 40.65 deg; its runs 324 s, 703 s since the start".
 void print_evaluation_line(const calibration::CalibrateSettings& s, const calibration::Evaluation& e, double elapsed) {
   std::string values;
-  for (std::size_t i = 0; i < e.x.size() && i < s.parameters.size(); ++i)
-    values += (i ? ", " : "") + s.parameters[i].name + " " + io::format_number(e.x[i]);
-  const auto angle = [](double a) { return std::isfinite(a) ? io::format_number(std::round(a * 100) / 100) : std::string("-"); };
-  std::fprintf(stderr, "powderbed: calibrate: evaluation %d (%s%s): %s -> repose %s, slip %s deg; %.0f s; %.0f s in all\n",
+  char number[32];
+  for (std::size_t i = 0; i < e.x.size() && i < s.parameters.size(); ++i) {
+    std::snprintf(number, sizeof number, "%.4g", e.x[i]);
+    values += (i ? ", " : "") + s.parameters[i].name + " " + number;
+  }
+  const auto angle = [&](double a) {
+    if (!std::isfinite(a)) return std::string("not measurable");
+    std::snprintf(number, sizeof number, "%.2f", a);
+    return std::string(number);
+  };
+  std::fprintf(stderr,
+               "powderbed: calibrate: evaluation %d (%s%s): %s -> repose %s, slip %s deg; its runs %.0f s, %.0f s since "
+               "the start\n",
                e.index, e.phase.c_str(), e.reused ? ", reused" : "", values.c_str(), angle(e.mean[0]).c_str(),
                angle(e.mean[1]).c_str(), e.wall_time, elapsed);
 }
@@ -45,6 +54,8 @@ void run_calibrate(const CalibrateOptions& o) {
   if (o.parallel > 0) c.settings.parallel_evaluations = o.parallel;
   fs::create_directories(o.out);
   const parallel::World world = parallel::world();
+  if (world.rank == 0)
+    for (const std::string& n : c.notices) std::fprintf(stderr, "powderbed: calibrate: note: %s\n", n.c_str());
   const std::string ranks = world.size > 1 ? " on each of " + std::to_string(world.size) + " MPI ranks" : "";
   if (world.rank == 0 && !o.quiet)
     std::fprintf(stderr, "powderbed: calibrate: %s, %zu free parameter(s), %zu seed(s), %d evaluation(s) at once%s\n",
@@ -60,6 +71,7 @@ void run_calibrate(const CalibrateOptions& o) {
   nlohmann::json j = calibration::calibration_summary(c.settings, r);
   j["mpi_ranks"] = world.size;
   j["config_file"] = o.config;
+  j["command_line"] = command_line();
   j["overrides"] = o.overrides;
   j["config"] = c.resolved_yaml;
   // The experiments as they ran (their files after the calibration's `set:` overrides).

@@ -82,6 +82,7 @@ void run_pipeline(const PipelineOptions& o) {
   fs::create_directories(out);
   const auto start = std::chrono::steady_clock::now();
   nlohmann::json record = {{"config_file", o.config},
+                           {"command_line", command_line()},
                            {"calibration", {{"file", p.calibration_file}, {"set", p.calibration_overrides}}},
                            {"spreading", {{"file", p.spreading_file}, {"set", p.spreading_overrides}}},
                            {"powderbed_version", version()},
@@ -117,6 +118,7 @@ void run_pipeline(const PipelineOptions& o) {
   std::fflush(stdout);
   std::fprintf(stderr, "powderbed: pipeline: 3/3 report -> %s\n", (out / "report").string().c_str());
   const auto report_start = std::chrono::steady_clock::now();
+  io::write_json_file((out / "pipeline.json").string(), record);  // the report reads it
   const int code = run_report(out.string());
   if (code != 0) throw std::runtime_error("the report script failed (exit code " + std::to_string(code) + ")");
   record["report_wall_time_s"] = seconds_since(report_start);

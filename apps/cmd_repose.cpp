@@ -84,6 +84,7 @@ nlohmann::json make_summary(const ReposeOptions& o, const calibration::ReposeCon
   j["git_revision"] = git_revision();
   j["state_file"] = "final.h5";
   j["config"] = c.resolved_yaml;
+  j["command_line"] = command_line();
   return j;
 }
 

@@ -145,6 +145,7 @@ nlohmann::json make_summary(const RunOptions& opts, const io::SceneConfig& scene
   j["state_file"] = "final.h5";
   j["xdmf_file"] = "final.xmf";
   j["config"] = scene.resolved_yaml;
+  j["command_line"] = command_line();
   return j;
 }
 

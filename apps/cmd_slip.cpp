@@ -105,6 +105,7 @@ nlohmann::json make_summary(const SlipOptions& o, const calibration::SlipConfig&
   j["state_file"] = "final.h5";
   j["settled_state_file"] = "settled.h5";
   j["config"] = c.resolved_yaml;
+  j["command_line"] = command_line();
   return j;
 }
 

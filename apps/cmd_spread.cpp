@@ -27,6 +27,12 @@ std::string fmt_or_na(const nlohmann::json& j, double scale, const char* f) {
   return b;
 }
 
+// The spread over the seeds, "n/a" when fewer than two seeds gave a value.
+std::string spread_or_na(const nlohmann::json& stat, double scale) {
+  const bool enough = stat.contains("n") ? stat["n"].get<std::size_t>() > 1 : true;
+  return enough ? fmt_or_na(stat["std"], scale, "%.1f") : std::string("n/a");
+}
+
 void print_report(const nlohmann::json& summary, const studies::SweepOutcome& o, const std::string& out) {
   std::printf("powderbed spread: %zu case(s): %zu run, %zu skipped (finished), %zu failed\n", o.cases, o.ran,
               o.skipped, o.failed);
@@ -38,8 +44,8 @@ void print_report(const nlohmann::json& summary, const studies::SweepOutcome& o,
     const auto& d = c["reservoir_mean_diameter_m"];
     std::printf(
         "  %-28s %5zu %18s %18s %14s %10.0f\n", c["name"].get<std::string>().c_str(), c["seeds"].size(),
-        (fmt_or_na(a["mean"], 1.0, "%.1f") + " +- " + fmt_or_na(a["std"], 1.0, "%.1f")).c_str(),
-        (fmt_or_na(m["mean"], 100.0, "%.1f") + " +- " + fmt_or_na(m["std"], 100.0, "%.1f") + " %").c_str(),
+        (fmt_or_na(a["mean"], 1.0, "%.1f") + " +- " + spread_or_na(a, 1.0)).c_str(),
+        (fmt_or_na(m["mean"], 100.0, "%.1f") + " +- " + spread_or_na(m, 100.0) + " %").c_str(),
         (fmt_or_na(d["before"], 1e6, "%.1f") + "/" + fmt_or_na(d["after"], 1e6, "%.1f") + " um").c_str(),
         c["wall_time_s"].get<double>());
   }

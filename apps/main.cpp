@@ -7,6 +7,7 @@
 #include <string>
 
 #include "apps/calibrate_command.hpp"
+#include "apps/cli_options.hpp"
 #include "apps/calibration_commands.hpp"
 #include "apps/commands.hpp"
 #include "apps/pipeline_command.hpp"
@@ -55,14 +56,16 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.footer("Exit codes: 0 success, 2 bad input (a bad file, option or value), 1 failure. Errors go to "
              "stderr, results to stdout and to files. 'powderbed CMD --help' describes a command.");
-  pb::app::add_run_command(app);
-  pb::app::add_bench_command(app);
-  pb::app::add_spread_command(app);
+  // In --help's order: the main job first, then its stages, then the tools.
+  pb::app::add_pipeline_command(app);
+  pb::app::add_calibrate_command(app);
   pb::app::add_repose_command(app);
   pb::app::add_slip_command(app);
-  pb::app::add_calibrate_command(app);
+  pb::app::add_spread_command(app);
   pb::app::add_report_command(app);
-  pb::app::add_pipeline_command(app);
+  pb::app::add_run_command(app);
+  pb::app::add_bench_command(app);
+  pb::app::set_command_line(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version

@@ -51,15 +51,28 @@ std::vector<std::string> overrides_of(const MapReader& m) {
   if (!m.has("set")) return out;
   const YAML::Node n = m.value("set");
   if (!n.IsSequence()) throw m.error("set", "a list of KEY=VALUE", io::describe_node(n));
-  for (const auto& v : n) out.push_back(v.as<std::string>());
+  for (const auto& v : n) {
+    if (!v.IsScalar()) throw m.error("set", "a list of KEY=VALUE strings", io::describe_node(v));
+    out.push_back(v.Scalar());
+  }
   return out;
 }
 
-void read_targets(const MapReader& root, CalibrateSettings& s) {
-  if (!root.has("targets")) return;
+// A target left out is the paper's angle; the user is told so (`notices`), never silently.
+void read_targets(const MapReader& root, CalibrateSettings& s, const std::string& file, std::vector<std::string>& notices) {
+  const auto paper = [&](int a) {
+    return s.targets[a].name + " " + io::format_number(s.targets[a].angle_deg) + " deg";
+  };
+  if (!root.has("targets")) {
+    notices.push_back("no targets in " + file + ": calibrating against the paper's angles (" + paper(0) + ", " +
+                      paper(1) + ")");
+    return;
+  }
   const MapReader t = root.map("targets");
   t.allow_only({"repose", "slip"});
   for (int a = 0; a < 2; ++a) {
+    if (!t.has(s.targets[a].name) || !t.map(s.targets[a].name).has("angle_deg"))
+      notices.push_back("no targets." + s.targets[a].name + ".angle_deg in " + file + ": the paper's " + paper(a));
     if (!t.has(s.targets[a].name)) continue;
     const MapReader m = t.map(s.targets[a].name);
     m.allow_only({"angle_deg", "uncertainty_deg", "weight"});
@@ -156,7 +169,7 @@ CalibrateConfig parse_calibrate_config(const io::YamlDocument& doc) {
   c.repose = load_repose_config(experiment_path(rm, doc.file), overrides_of(rm));
   c.slip = load_slip_config(experiment_path(sm, doc.file), overrides_of(sm));
   CalibrateSettings& s = c.settings;
-  read_targets(root, s);
+  read_targets(root, s, doc.file, c.notices);
   read_parameters(root, s);
   if (root.has("seeds")) {
     s.seeds.clear();

@@ -29,6 +29,7 @@ struct CalibrateConfig {
   CalibrateSettings settings;
   ReposeConfig repose;
   SlipConfig slip;
+  std::vector<std::string> notices;  // defaults the user should know of (e.g. the paper's targets)
 };
 
 CalibrateConfig parse_calibrate_config(const io::YamlDocument& doc);

@@ -74,9 +74,16 @@ void print_calibration_table(std::FILE* out, const CalibrateSettings& s, const C
                  by.empty() ? "" : ("   determined by " + by).c_str());
   }
   std::fprintf(out, "  %-26s %14s %14s %14s\n", "angle", "predicted", "target", "rel. error");
-  for (int a = 0; a < 2; ++a)
-    std::fprintf(out, "  %-26s %8.2f +- %-4.2f %8.2f +- %-4.2f %+10.2f %%\n", s.targets[a].name.c_str(), r.angles[a],
-                 r.angles_std[a], s.targets[a].angle_deg, s.targets[a].uncertainty_deg, 100 * r.relative_error[a]);
+  // With one seed there is no spread over seeds to give: "n/a", not "+- 0.00".
+  char spread[32];
+  for (int a = 0; a < 2; ++a) {
+    if (s.seeds.size() > 1)
+      std::snprintf(spread, sizeof spread, "+- %-4.2f", r.angles_std[a]);
+    else
+      std::snprintf(spread, sizeof spread, "+- n/a");
+    std::fprintf(out, "  %-26s %8.2f %-7s %8.2f +- %-4.2f %+10.2f %%\n", s.targets[a].name.c_str(), r.angles[a], spread,
+                 s.targets[a].angle_deg, s.targets[a].uncertainty_deg, 100 * r.relative_error[a]);
+  }
   std::fprintf(out, "  objective %.4g, condition number %.3g, %s\n", r.objective, r.condition_number,
                r.stop_reason.c_str());
 }

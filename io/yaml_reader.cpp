@@ -4,13 +4,41 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
 namespace pb::io {
 
 // ---- Documents ----
+
+namespace {
+// YAML parsers keep the first of two equal keys and drop the second without a word; a material
+// defined twice would silently be the first. Every map of the document is checked, naming both
+// lines.
+void refuse_duplicate_keys(const YAML::Node& node, const std::string& path, const std::string& file) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      refuse_duplicate_keys(node[i], path + "[" + std::to_string(i) + "]", file);
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::map<std::string, int> first_line;
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    if (!it->first.IsScalar()) continue;
+    const std::string name = it->first.Scalar();
+    const std::string child = path.empty() ? name : path + "." + name;
+    const int line = it->first.Mark().line + 1;
+    const auto [seen, inserted] = first_line.emplace(name, line);
+    if (!inserted)
+      throw InputError(Location{file, child, line}, "each key once in a map",
+                       "'" + name + "' again (first at line " + std::to_string(seen->second) + ")");
+    refuse_duplicate_keys(it->second, child, file);
+  }
+}
+}  // namespace
 
 YamlDocument parse_yaml_text(const std::string& text, const std::string& file_label) {
   YamlDocument doc;
@@ -20,10 +48,12 @@ YamlDocument parse_yaml_text(const std::string& text, const std::string& file_la
   } catch (const YAML::Exception& e) {
     throw InputError(Location{file_label, "", e.mark.line + 1}, "YAML syntax error: " + e.msg);
   }
+  refuse_duplicate_keys(doc.root, "", file_label);
   return doc;
 }
 
 YamlDocument load_yaml_file(const std::string& path) {
+  if (std::filesystem::is_directory(path)) throw InputError(Location{path, "", 0}, "a YAML file", "a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(Location{path, "", 0}, "cannot open the file for reading");
   std::ostringstream text;

@@ -332,3 +332,40 @@ TEST(CalibrationConfig, BadConfigsGiveOneLineErrors) {
     EXPECT_EQ(e.rfind("bad.yaml", 0), 0u) << e;
   }
 }
+
+// A calibration without its targets uses the paper's angles, and says so; one with both says nothing.
+TEST(CalibrationConfig, TargetsLeftOutAreThePapersAndAreNamed) {
+  const auto none = parse_calibrate_config(pb::io::parse_yaml_text(quick_config(""), "c.yaml"));
+  ASSERT_EQ(none.notices.size(), 1u);
+  EXPECT_NE(none.notices[0].find("no targets in c.yaml"), std::string::npos) << none.notices[0];
+  EXPECT_NE(none.notices[0].find("repose 28.7 deg, slip 41.6 deg"), std::string::npos) << none.notices[0];
+  const auto one = parse_calibrate_config(
+      pb::io::parse_yaml_text(quick_config("targets: {repose: {angle_deg: 30}}\n"), "c.yaml"));
+  ASSERT_EQ(one.notices.size(), 1u);
+  EXPECT_NE(one.notices[0].find("targets.slip.angle_deg"), std::string::npos) << one.notices[0];
+  EXPECT_EQ(one.settings.targets[0].angle_deg, 30.0);
+  const auto both = parse_calibrate_config(pb::io::parse_yaml_text(
+      quick_config("targets: {repose: {angle_deg: 30}, slip: {angle_deg: 40}}\n"), "c.yaml"));
+  EXPECT_TRUE(both.notices.empty());
+}
+
+// An experiment's `set:` must be a list of KEY=VALUE strings; a map in it is named, not a raw
+// conversion error of the YAML library.
+TEST(CalibrationConfig, ANonScalarInAnExperimentsSetListIsNamed) {
+  const std::string src = POWDERBED_SOURCE_DIR;
+  const std::string e = error_of("experiments:\n  repose: {file: " + src + "/data/quick/repose.yaml, set: [{a: 1}]}\n"
+                                 "  slip: {file: " + src + "/data/quick/slip.yaml}\n");
+  EXPECT_NE(e.find("experiments.repose.set: expected a list of KEY=VALUE strings"), std::string::npos) << e;
+  EXPECT_EQ(e.find("yaml-cpp"), std::string::npos) << e;
+}
+
+// Two equal keys in one map: the second would silently be dropped by the YAML parser. Both
+// lines are named.
+TEST(CalibrationConfig, ADuplicateKeyAnywhereNamesBothLines) {
+  const std::string e = error_of(quick_config("seeds: [1]\nsearch: {tolerance_rel: 0.04}\nseeds: [2]\n"));
+  EXPECT_NE(e.find("bad.yaml:6: seeds: expected each key once in a map, got 'seeds' again (first at line 4)"),
+            std::string::npos)
+      << e;
+  const std::string m = error_of(quick_config("targets:\n  repose: {angle_deg: 30}\n  repose: {angle_deg: 31}\n"));
+  EXPECT_NE(m.find("bad.yaml:6: targets.repose: expected each key once in a map, got 'repose' again (first at line 5)"), std::string::npos) << m;
+}
