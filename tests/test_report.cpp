@@ -238,6 +238,16 @@ TEST_F(report, PipelineFolderGetsEveryFigureAndTable) {
                            "reservoir mass left"})
     EXPECT_NE(page.find(text), std::string::npos) << text;
   EXPECT_NE(out_.find("index.html"), std::string::npos) << out_;
+  // One seed has no spread: "n/a", never "+- 0.00"; the spreading statistics are written with ±.
+  EXPECT_NE(page.find("n/a (one seed)"), std::string::npos);
+  EXPECT_EQ(page.find("+- "), std::string::npos);
+  // Provenance: the build and the resolved configs, written beside the page and linked from it.
+  for (const char* text : {"Provenance", "git revision", "href=\"configs/spreading/spreading.yaml\"",
+                           "href=\"configs/calibration/calibrate.yaml\""})
+    EXPECT_NE(page.find(text), std::string::npos) << text;
+  EXPECT_GT(fs::file_size(dir_ / "run" / "report" / "configs" / "spreading" / "spreading.yaml"), 0u);
+  EXPECT_NE(read_text(dir_ / "run" / "report" / "configs" / "calibration" / "calibrate.yaml").find("tolerance_rel"),
+            std::string::npos);
 }
 
 TEST_F(report, CalibrationFolderAloneAndNothingToReport) {

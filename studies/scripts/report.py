@@ -8,6 +8,8 @@ DIR is recognised as
   * a calibration (`powderbed calibrate`): DIR/summary.json and DIR/evaluations/*.json;
   * a spreading study (`powderbed spread`): DIR/summary.json and DIR/cases/;
   * a pipeline (`powderbed pipeline`): DIR/calibration/ and/or DIR/spreading/, each as above.
+The page ends with the provenance (build, files, overrides, dates); the resolved configs are
+written to DIR/report/configs/ and linked from it (report_provenance.py).
 Exit code 0 when the report is written, 2 when DIR holds none of these.
 Needs Debian's python3-matplotlib, python3-h5py and python3-numpy (scripts/install-deps.sh).
 """
@@ -16,8 +18,10 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # the sibling modules
 
+import plot_spreading  # noqa: E402
 import report_calibration  # noqa: E402
 import report_html  # noqa: E402
+import report_provenance  # noqa: E402
 import report_spreading  # noqa: E402
 
 
@@ -46,12 +50,19 @@ def main(d):
     out = os.path.join(d, "report")
     os.makedirs(out, exist_ok=True)
     sections = []
+    prov = report_provenance.Provenance(out)
+    prov.pipeline(d)
     for kind, folder, prefix in parts:
         module = report_calibration if kind == "calibration" else report_spreading
         sections.append(module.section(folder, out, prefix))
+        if kind == "calibration":
+            prov.calibration(folder, report_calibration.load(folder)[0])
+        else:
+            prov.spreading(folder, *plot_spreading.load(folder))
+    sections.append(prov.section())
     title = "PowderBed report: " + os.path.basename(os.path.abspath(d))
     index = os.path.join(out, "index.html")
-    report_html.write_atomic(index, report_html.page(title, sections))
+    report_html.write_atomic(index, report_html.page(title, sections, notes=[prov.headline()]))
     n = sum(len(s["figures"]) for s in sections)
     print(f"powderbed report: {n} figure(s), {' + '.join(k for k, _, _ in parts)}\n  report     {index}")
     return 0

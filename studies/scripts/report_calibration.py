@@ -27,7 +27,8 @@ LABELS = {"sliding_friction": ("sliding friction $\\mu_\\mathrm{s}$", 1.0),
           "cohesion_energy_density": ("cohesion energy density k [kJ/m³]", 1e-3),
           "restitution": ("restitution e", 1.0),
           "youngs_modulus": ("Young's modulus [GPa]", 1e-9)}
-UNITS = {"cohesion_energy_density": "J/m³", "youngs_modulus": "Pa", "density": "kg/m³"}
+# The tables' and the verdict's units: those of the axes.
+UNITS = {"cohesion_energy_density": ("kJ/m³", 1e-3), "youngs_modulus": ("GPa", 1e-9), "density": ("kg/m³", 1.0)}
 PHASE_MARKERS = {"design": "s", "grid": "s", "start": "P", "newton": "D", "surrogate": "o", "nlopt": "^"}
 OTHER_PHASE_MARKER = "v"  # a phase this script does not know yet
 NOT_MEASURABLE = "not measurable"
@@ -162,18 +163,15 @@ def unique_points(u, v, y):
     return pts[:, 0], pts[:, 1], np.array([np.mean(vals) for vals in keys.values()])
 
 
-def quadratic_surface(u, v, y, gu, gv):
-    """The least-squares quadratic of the surrogate search on the grid, or None where it cannot be
-    trusted: fewer than 9 distinct points (a 3 x 3 design), or an excursion beyond the evaluated
-    range by more than 10 % of it (a quadratic through a few clustered points swings far outside
-    the angles actually measured)."""
-    uu, vv, yy = unique_points(u, v, y)
-    if len(yy) < 9:
+def surrogate_surface(u, v, y, gu, gv):
+    """The surrogate search's response surface (calibration/surrogate.cpp) on the grid: least squares
+    over every evaluation that measured the angle (repeats included) in the normalised parameters,
+    quadratic with at least 6 of them, linear with 3 to 5. Returns (kind, values), or None."""
+    if len(y) < 3:
         return None
-    kind, f = fit_surface(uu, vv, yy)
-    z = f(gu, gv)
-    span = yy.max() - yy.min()
-    return z if yy.min() - 0.1 * span <= z.min() and z.max() <= yy.max() + 0.1 * span else None
+    terms = surface_terms(6 if len(y) >= 6 else 3)[1]
+    coef, *_ = np.linalg.lstsq(np.stack(terms(u, v), axis=1), y, rcond=None)
+    return ("quadratic" if len(y) >= 6 else "linear"), sum(c * t for c, t in zip(coef, terms(gu, gv)))
 
 
 def interpolated_surface(u, v, y, gu, gv):
@@ -189,29 +187,37 @@ def interpolated_surface(u, v, y, gu, gv):
     return z if np.ma.count(z) > 0 else None
 
 
-def surfaces(data, gu, gv):
+def surfaces(data, gu, gv, strategy=""):
     """data: {angle: (u, v, y)} of the evaluations that measured that angle. Returns (description,
-    {angle: values on the grid, or None when fewer than 3 distinct points measured it}), the same
-    method for both angles where possible; the description names exactly what is drawn."""
+    short title, {angle: values on the grid, or None when fewer than 3 distinct points measured it}).
+    The surrogate strategy: the surrogate's own surfaces, the ones its search minimised. Any other
+    strategy (grid, newton, nlopt) fits no surface: a linear interpolation between the evaluations,
+    said to be one; a least-squares plane where the evaluations span no triangle."""
     grids = {a: None for a in data}
     ok = {a: d for a, d in data.items() if len(unique_points(*d)[2]) >= 3}
     if not ok:
-        return "no surface", grids
-    quad = {a: quadratic_surface(*d, gu, gv) for a, d in ok.items()}
-    if all(z is not None for z in quad.values()):
-        grids.update(quad)
-        return "least-squares quadratic fit to the evaluations", grids
+        return "no surface", "no surface: fewer than three evaluations measured each angle", grids
+    if strategy == "surrogate":
+        fits = {a: surrogate_surface(*d, gu, gv) for a, d in ok.items()}
+        grids.update({a: f[1] for a, f in fits.items()})
+        kinds = sorted({f[0] for f in fits.values()})
+        n = ", ".join(f"{a}: {len(d[2])}" for a, d in ok.items())
+        return (f"surrogate's response surface (least-squares {' / '.join(kinds)} in the normalised parameters over "
+                f"every evaluation that measured the angle, {n}; the surface the search minimised, refitted with "
+                "its last evaluation)",
+                f"Filled: the surrogate's {' / '.join(kinds)} response surface (the model the search used)", grids)
     interp = {a: interpolated_surface(*d, gu, gv) for a, d in ok.items()}
-    if all(z is not None for z in interp.values()):
-        grids.update(interp)
-        return "linear interpolation between the evaluations (Delaunay triangles, blank outside them)", grids
-    fits = {a: fit_surface(*unique_points(*d)) for a, d in ok.items()}
-    grids.update({a: f(gu, gv) for a, (_, f) in fits.items()})
-    kinds = {kind for kind, _ in fits.values()}
-    if len(kinds) == 1:
-        return f"least-squares {kinds.pop()} fit to the evaluations", grids
-    return ("least-squares fit to the evaluations (" +
-            ", ".join(f"{a}: {kind}" for a, (kind, _) in fits.items()) + ")"), grids
+    grids.update({a: z for a, z in interp.items() if z is not None})
+    flat = [a for a, z in interp.items() if z is None]
+    for a in flat:  # collinear points: the plane through them
+        _, f = fit_surface(*unique_points(*ok[a]))
+        grids[a] = f(gu, gv)
+    what = ("linear interpolation between the evaluations (Delaunay triangles, blank outside them): a guide to "
+            f"the eye, not a model the {strategy or 'search'} search used")
+    title = "Filled: linear interpolation between the evaluations (a guide to the eye, not the search's model)"
+    if flat:
+        what += "; " + " and ".join(flat) + ": a least-squares plane, the evaluations span no triangle"
+    return what, title, grids
 
 
 def target_contours(ax, gx, gy, z, target, color, width):
@@ -305,7 +311,7 @@ def draw_surfaces(summary, evals, out_png):
     measured = {a: np.array([angle(e, a) is not None for e in evals]) for a in ANGLES}
     data = {a: (u[measured[a]], v[measured[a]], np.array([angle(e, a) for e in evals if angle(e, a) is not None]))
             for a in ANGLES}
-    method, grids = surfaces(data, gu, gv)
+    method, title, grids = surfaces(data, gu, gv, summary.get("strategy", ""))
     family = solution_family(summary)
     if family is not None and family.shape[1] != 2:
         family = None
@@ -349,10 +355,16 @@ def draw_surfaces(summary, evals, out_png):
             labels = [((bounds[0][0] + ui * (bounds[0][1] - bounds[0][0])) * s0,
                        (bounds[1][0] + vi * (bounds[1][1] - bounds[1][0])) * s1, text)
                       for ui, vi, text in point_labels(evals, u, v, a)]
+            # The labels nearest the optimum first: they get the free places around the star, the
+            # others make way for them.
+            bu, bv = [(best[k] - bounds[k][0]) / (bounds[k][1] - bounds[k][0]) for k in (0, 1)]
+            labels.sort(key=lambda lab: ((lab[0] / s0 - bounds[0][0]) / (bounds[0][1] - bounds[0][0]) - bu) ** 2 +
+                        ((lab[1] / s1 - bounds[1][0]) / (bounds[1][1] - bounds[1][0]) - bv) ** 2)
             pending.append((ax, labels, obstacles))
         order = [phase_label(p) for p, _ in phase_markers(evals)] + [
             "family of solutions (model)", "angle not measurable", "optimum (best evaluation)"]
         n = legend_below(fig, axes, ncol_max=6, order=order)
+        fig.suptitle(title)
         fig.tight_layout(rect=(0, 0.05 if n <= 6 else 0.09, 1, 1))
         for ax, labels, obstacles in pending:  # after the layout: overlaps measured where they are drawn
             place_labels(ax, labels, obstacles)
@@ -424,7 +436,8 @@ def draw_family(summary, evals, out_png):
             ax.grid(color="0.9", lw=0.6)
         for ax in axes.flat[len(pairs):]:
             ax.set_visible(False)
-        fig.suptitle("Family of solutions: the parameter values that meet both targets according to the model, "
+        model = summary.get("jacobian_source") or "the model"
+        fig.suptitle(f"Family of solutions: the parameter values that meet both targets according to the {model}, "
                      "in pairwise projections")
         n = legend_below(fig, axes, ncol_max=3, order=["family of solutions (model meets both targets)"] + [
             phase_label(p) for p, _ in phase_markers(evals)] + ["an angle not measurable", "optimum (best evaluation)"])
@@ -491,9 +504,65 @@ def fmt(v, f="%.4g", none="n/a"):
     return none if v is None else f % v
 
 
+def unit_of(name):
+    """(unit, scale) of a parameter in the tables and verdict, the same as in the figures' axes."""
+    return UNITS.get(name, ("", 1.0))
+
+
+def value_text(name, v, f="%.4g", none="n/a"):
+    """A parameter's value in its display unit (kJ/m³ for k, as on the figures' axes)."""
+    v = number(v)
+    return none if v is None else f % (v * unit_of(name)[1])
+
+
 def with_unit(text, name):
-    unit = UNITS.get(name, "")
+    unit = unit_of(name)[0]
     return f"{text} {unit}" if unit else text
+
+
+SLIP_CHECK_INTERVAL_S, SLIP_RATE_DEG_PER_S = 2e-5, 125.0  # calibration/config.hpp's defaults
+
+
+def slip_resolution(summary):
+    """(step in deg, how it is made) of the slipping angle's reading: the slow ramp's tilt between
+    two checks (onset.check_interval x onset.uniform_slip.rate_deg_per_s of the slip experiment's
+    resolved config), the defaults where the config sets none; None without python3-yaml."""
+    try:
+        import yaml
+    except ImportError:
+        return None
+    text = ((summary.get("experiments") or {}).get("slip") or {}).get("config")
+    try:
+        onset = (yaml.safe_load(text) or {}).get("onset") or {} if text else {}
+    except Exception:
+        onset = {}
+    dt = number(onset.get("check_interval")) or SLIP_CHECK_INTERVAL_S
+    rate = number((onset.get("uniform_slip") or {}).get("rate_deg_per_s")) or SLIP_RATE_DEG_PER_S
+    how = f"the ramp's tilt between two checks: {rate:g} deg/s × {dt * 1e6:g} µs"
+    if not text:
+        how += "; the defaults: the slip experiment's config is not in summary.json"
+    return rate * dt, how
+
+
+def seed_spread(summary, evals, k, a):
+    """(std over the seeds of the fitted set's angle a, number of seeds that measured it, the seeds'
+    own values); the std is None with fewer than two (one seed has no spread: "n/a", not 0)."""
+    best = next((e for e in evals if e["index"] == summary.get("best_evaluation")), None)
+    n = len(summary.get("seeds") or [])
+    values = []
+    if best is not None:
+        if best.get("seeds_measured"):
+            n = best["seeds_measured"][k]
+        values = [number(row[k]) for row in best.get("angles_per_seed_deg") or [] if len(row) > k]
+        values = [v for v in values if v is not None]
+    return (number(summary["predicted"][a].get("replicate_std_deg")) if n >= 2 else None), n, values
+
+
+def spread_text(std, n, values=()):
+    if std is None:
+        return "n/a (one seed)" if n == 1 else f"n/a ({n} seeds)"
+    return f"{std:.2f} deg over {n} seeds" + (f" (seeds: {', '.join(f'{v:.2f}' for v in values)})"
+                                               if 2 <= len(values) <= 6 else "")
 
 
 def determined_by(p):
@@ -520,27 +589,48 @@ def predicted_error(summary, a):
     return pred, err
 
 
+def bound_warnings(summary):
+    """A fitted value within 1 % of the range from a bound that the calibration's notes do not
+    mention (an older summary): said here."""
+    out = []
+    for name, p in summary["parameters"].items():
+        lo, hi, v = number(p.get("lower")), number(p.get("upper")), number(p.get("value"))
+        if None in (lo, hi, v) or hi <= lo:
+            continue
+        which = "lower" if v - lo <= 0.01 * (hi - lo) else "upper" if hi - v <= 0.01 * (hi - lo) else None
+        if which and not any(name in n and "bound" in n for n in summary.get("notes") or []):
+            out.append(with_unit(f"{name} ended at its {which} bound ({value_text(name, v)} in "
+                                 f"[{value_text(name, lo, '%g')}, {value_text(name, hi, '%g')}]", name) +
+                       "): the targets may want a value beyond it")
+    return out
+
+
 def verdict(summary, evals):
     """The few lines at the top of the section: what was fitted, how well, and whether the search converged."""
     lines = []
     parts = []
     for name, p in summary["parameters"].items():
         std = number(p.get("std"))
-        parts.append(with_unit(f"{name} = {p['value']:.4g}" + (f" ± {std:.2g}" if std is not None else ""), name)
+        parts.append(with_unit(f"{name} = {value_text(name, p['value'])}" +
+                               (f" ± {value_text(name, std, '%.2g')}" if std is not None else ""), name)
                      + ("" if std is not None else " (std not determined)"))
     lines.append("Fitted: " + "; ".join(parts) + ".")
     tol = tolerance_rel(summary)
-    for a in ANGLES:
+    resolution = slip_resolution(summary)
+    for k, a in enumerate(ANGLES):
         t = summary["targets"][a]
         pred, err = predicted_error(summary, a)
         if pred is None:
             lines.append(f"Angle of {a}: {NOT_MEASURABLE} at the fitted values "
                          f"(target {t['angle_deg']:.2f} ± {t['uncertainty_deg']:.2f} deg).")
-        else:
-            within = "within" if abs(err) <= tol else "outside"
-            lines.append(f"Angle of {a}: {pred:.2f} deg against the target {t['angle_deg']:.2f} ± "
-                         f"{t['uncertainty_deg']:.2f} deg, error {err * 100:+.2f} % ({within} the tolerance of "
-                         f"±{tol * 100:g} %).")
+            continue
+        within = "within" if abs(err) <= tol else "outside"
+        line = (f"Angle of {a}: {pred:.2f} deg against the target {t['angle_deg']:.2f} ± "
+                f"{t['uncertainty_deg']:.2f} deg, error {err * 100:+.2f} % ({within} the tolerance of "
+                f"±{tol * 100:g} %); spread over the seeds {spread_text(*seed_spread(summary, evals, k, a))}")
+        if a == "slip" and resolution is not None:
+            line += f"; read to {resolution[0]:.2g} deg ({resolution[1]})"
+        lines.append(line + ".")
     stop = summary.get("stop_reason", "")
     if summary.get("converged"):
         lines.append("The search converged" + (f" ({stop})." if stop else "."))
@@ -553,17 +643,19 @@ def verdict(summary, evals):
 
 
 def tables(summary, evals):
-    params = [[name, UNITS.get(name, ""), fmt(p["value"]), fmt(p.get("std"), "%.3g", "not determined"),
-               f"[{p['lower']:g}, {p['upper']:g}]", determined_by(p)]
+    params = [[name, unit_of(name)[0], value_text(name, p["value"]), value_text(name, p.get("std"), "%.3g", "not determined"),
+               f"[{value_text(name, p['lower'], '%g')}, {value_text(name, p['upper'], '%g')}]", determined_by(p)]
               for name, p in summary["parameters"].items()]
-    params += [[name, UNITS.get(name, ""), fmt(v), "fixed", "", ""] for name, v in summary.get("fixed_parameters", {}).items()]
+    params += [[name, unit_of(name)[0], value_text(name, v), "fixed", "", ""]
+               for name, v in summary.get("fixed_parameters", {}).items()]
     tol = tolerance_rel(summary)
     angles = []
-    for a in ANGLES:
-        p, t = summary["predicted"][a], summary["targets"][a]
+    for k, a in enumerate(ANGLES):
+        t = summary["targets"][a]
         pred, err = predicted_error(summary, a)
-        rep = number(p.get("replicate_std_deg"))
-        angles.append([a, NOT_MEASURABLE if pred is None else f"{pred:.2f}" + (f" ± {rep:.2f}" if rep is not None else ""),
+        std, n, values = seed_spread(summary, evals, k, a)
+        angles.append([a, NOT_MEASURABLE if pred is None else f"{pred:.2f}",
+                       "" if pred is None else spread_text(std, n, values),
                        f"{t['angle_deg']:.2f} ± {t['uncertainty_deg']:.2f}",
                        NOT_MEASURABLE if err is None else f"{err * 100:+.2f} %",
                        "" if err is None else ("yes" if abs(err) <= tol else "no")])
@@ -579,12 +671,15 @@ def tables(summary, evals):
     if len(free_names(summary, evals)) > len(ANGLES) or summary.get("solution_family"):
         fam = summary.get("solution_family")
         info.append(["family of solutions", "absent" if fam is None else f"{len(fam)} parameter sets"])
+    resolution = slip_resolution(summary)
+    if resolution is not None:
+        info.append(["slip angle resolution", f"{resolution[0]:.2g} deg ({resolution[1]})"])
     info += [["tolerance", f"{tol * 100:g} % relative error"],
              ["converged", "yes" if summary.get("converged") else "no"], ["stop reason", summary.get("stop_reason", "")]]
     if number(summary.get("wall_time_s")) is not None:
         info.append(["wall time", f"{summary['wall_time_s'] / 3600:.2f} h"])
     names = evals[0]["parameter_names"] if evals else []
-    rows = [[str(e["index"]), e.get("phase", "")] + [fmt(v) for v in e["parameters"]] +
+    rows = [[str(e["index"]), e.get("phase", "")] + [value_text(n, v) for n, v in zip(names, e["parameters"])] +
             [angle_cell(e, k, a) for k, a in enumerate(ANGLES)] + [fmt(e.get("objective")),
                                                                    f"{number(e.get('wall_time_s')) or 0:.0f}"]
             for e in evals]
@@ -592,10 +687,12 @@ def tables(summary, evals):
     return [(f"Fitted parameters (std from the Jacobian of the {source}, with the replicate and measurement noise; "
              "determined by: the targets that pin the parameter)",
              ["parameter", "unit", "value", "std", "bounds", "determined by"], params),
-            ("Predicted against target angles", ["angle", "predicted (deg) ± replicate std", "target (deg)",
+            ("Predicted against target angles", ["angle", "predicted (deg)", "std over the seeds", "target (deg)",
                                                  "relative error", f"within ±{tol * 100:g} %"], angles),
             ("Search", ["", ""], info),
-            ("Evaluations", ["#", "phase"] + names + ["repose (deg)", "slip (deg)", "objective", "wall (s)"], rows)]
+            ("Evaluations", ["#", "phase"] + [f"{n} ({unit_of(n)[0]})" if unit_of(n)[0] else n for n in names] +
+             [f"{a} (deg{', mean of the seeds' if len(summary.get('seeds') or []) > 1 else ''})" for a in ANGLES] +
+             ["objective", "wall (s)"], rows)]
 
 
 def section(d, out_dir, prefix):
@@ -613,6 +710,8 @@ def section(d, out_dir, prefix):
                     if any(angle(e, a) is None for e in evals for a in ANGLES) else ".")
         if bare:
             caption += " No surface of the " + " and ".join(bare) + " angle: fewer than three evaluations measured it."
+        if summary.get("strategy") != "surrogate" and summary.get("jacobian_source"):
+            caption += f" The fitted parameters' std comes from another model: the {summary['jacobian_source']}."
         caption += (" The evaluations are numbered (coincident ones together) with the evaluated angle (—: not "
                     "measurable); the target is the black contour (dashed: ± its uncertainty), the other angle's target "
                     "the green one (the two targets meet at the solution), the optimum the red star.")
@@ -631,8 +730,8 @@ def section(d, out_dir, prefix):
             draw_family(summary, evals, os.path.join(out_dir, fam))
             source = summary.get("jacobian_source") or "the response surfaces"
             figures.append((fam, f"The family of solutions (magenta line, {len(summary['solution_family'])} parameter "
-                                 f"sets): the set of parameter values that meet both targets according to the model "
-                                 f"({source}), so with {n_free} free parameters the two targets do not determine "
+                                 f"sets): the set of parameter values that meet both targets according to the "
+                                 f"{source}, so with {n_free} free parameters the two targets do not determine "
                                  "one point. Shown in the pairwise projections of the free parameters, over their "
                                  "bounds (magenta dots: the ends of the family); the evaluations as white markers by "
                                  "phase (black x: an angle was not measurable), the best evaluation as the red star."))
@@ -653,5 +752,5 @@ def section(d, out_dir, prefix):
     else:
         notes.append("No evaluation of this calibration (same experiment and seeds) in evaluations/: no figures.")
     return {"title": "Calibration", "source": d, "verdict": verdict(summary, evals),
-            "warnings": list(summary.get("notes") or []), "notes": notes, "figures": figures,
+            "warnings": list(summary.get("notes") or []) + bound_warnings(summary), "notes": notes, "figures": figures,
             "tables": tables(summary, evals)}

@@ -65,12 +65,15 @@ def case_rows(out_dir):
     return rows
 
 
-def mean_std_text(cs, key, scale=1.0):
-    """`mean +- std` over the cases of one point (the value alone for one seed), or n/a."""
+def mean_std_text(cs, key, scale=1.0, seeds=None):
+    """`mean ± std` over the cases of one point, `value ± n/a` for one value (one seed has no
+    spread), "n/a" for none; "(k of n seeds)" when only k of the `seeds` (default: the cases) have a value."""
     v = [c[key] * scale for c in cs if c[key] is not None and c[key] == c[key]]
     if not v:
         return "n/a"
-    return f"{statistics.mean(v):.2f} +- {statistics.stdev(v):.2f}" if len(v) > 1 else f"{v[0]:.2f}"
+    text = f"{statistics.mean(v):.2f} ± " + (f"{statistics.stdev(v):.2f}" if len(v) > 1 else "n/a")
+    seeds = len(cs) if seeds is None else seeds
+    return text + (f" ({len(v)} of {seeds} seeds)" if len(v) < seeds else "")
 
 
 def group_cases(rows):
@@ -83,8 +86,8 @@ def group_cases(rows):
 
 def main(out_dir):
     rows = case_rows(out_dir)
-    print("| case | steady heap angle (deg) | steady chord angle (deg) | reservoir mass left (of feedstock / of pocket) | reservoir D before -> after (um) "
-          "| bed thickness first/last 3 sub-regions (um) | rel. density first 3 / middle / last 3 | dD/dx along bed (um/mm) "
+    print("| case | steady heap angle (deg) | steady chord angle (deg) | reservoir mass left (of feedstock / of pocket) | reservoir D before -> after (µm) "
+          "| bed thickness first/last 3 sub-regions (µm) | rel. density first 3 / middle / last 3 | dD/dx along bed (µm/mm) "
           "| bed particles | crushed | wall (min) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for c in rows:
@@ -93,8 +96,8 @@ def main(out_dir):
               f"| {c['rho_start']:.2f} / {c['rho_mid']:.2f} / {c['rho_end']:.2f} | {fmt(c['d_slope'], '%+.2f')} "
               f"| {c['bed_particles']} | {c['crushed']} | {c['wall']/60:.1f} |")
     print()
-    print("| speed (mm/s) | gap (um) | seeds | steady heap angle (deg) | steady chord angle (deg) | reservoir mass left (%) "
-          "| reservoir D after (um) | thickness first/last 3 (um) | dD/dx (um/mm) |")
+    print("| speed (mm/s) | gap (µm) | seeds | steady heap angle (deg) | steady chord angle (deg) | reservoir mass left (%) "
+          "| reservoir D after (µm) | thickness first/last 3 (µm) | dD/dx (µm/mm) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for (u, g), cs in group_cases(rows).items():
         def ms(key, scale=1.0):
