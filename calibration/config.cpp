@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "core/timestep.hpp"
+#include "io/job_size.hpp"
 
 namespace pb::calibration {
 
@@ -182,6 +183,12 @@ ReposeConfig parse_repose_config(const io::YamlDocument& doc) {
     e.min_height_diameters = m.number_or("min_height_diameters", e.min_height_diameters, Range::non_negative());
   }
   check(root, s);
+  // The cloud's size follows from the base and the cloud's angle: a base in metres instead of
+  // millimetres asks for millions of particles, refused here before anything is allocated.
+  const double count = static_cast<double>(repose_particle_count(out.powder, s));
+  const std::string key = s.cloud.particle_count > 0 ? "cloud.particle_count" : "base.diameter";
+  io::check_particle_memory(count, root.location(key.substr(0, key.find('.'))),
+                            "a cloud over a " + io::format_number(s.base_diameter) + " m base");
   return out;
 }
 
@@ -286,6 +293,10 @@ SlipConfig parse_slip_config(const io::YamlDocument& doc) {
     }
   }
   check(root, s);
+  io::check_particle_memory(static_cast<double>(slip_particle_count(out.powder, s)), root.location("layer"),
+                            "a layer of " + io::format_number(s.layer.length_diameters) + " x " +
+                                io::format_number(s.layer.width_diameters) + " x " +
+                                io::format_number(s.layer.thickness_diameters) + " mean diameters");
   return out;
 }
 

@@ -1,9 +1,11 @@
 // Scene file: the lists of explicit particles, insertions and walls.
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <stdexcept>
 
+#include "io/job_size.hpp"
 #include "io/scene_parts.hpp"
 
 namespace pb::io::detail {
@@ -91,9 +93,18 @@ InsertionSpec read_insertion(const MapReader& insert, const MaterialIndex& mater
   insert.allow_only(
       {"count", "region", "diameters", "number_fractions", "seed", "material", "velocity"});
   InsertionSpec spec;
-  spec.count = static_cast<std::size_t>(insert.integer("count", 1));
+  const double count = static_cast<double>(insert.integer("count", 1));
   read_region(insert, d, spec);
   read_size_distribution(insert, spec);
+  // Checked before the count is used: an insertion that cannot fit would try for minutes, and
+  // one the memory cannot hold would end in bad_alloc.
+  double mean_volume = 0.0;
+  for (std::size_t i = 0; i < spec.diameters.size(); ++i)
+    mean_volume += spec.number_fractions[i] * std::pow(spec.diameters[i], 3) * std::numbers::pi / 6.0;
+  const Vec3 extent = spec.region_max - spec.region_min;
+  check_particles_fit(count, mean_volume, extent.prod(), insert.location("count"));
+  check_particle_memory(count, insert.location("count"), "an insertion");
+  spec.count = static_cast<std::size_t>(count);
   spec.seed = insert.unsigned_integer("seed");
   spec.material = materials.find(insert, "material", false);
   spec.velocity = insert.vec3_or("velocity", Vec3::Zero());

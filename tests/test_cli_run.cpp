@@ -438,3 +438,25 @@ TEST_F(cli_run, PipelineSetGoesToTheStageItNames) {
   EXPECT_NE(err_.find("spreading.yaml: sweep.seeds (from --set)"), std::string::npos) << err_;
   EXPECT_FALSE(fs::exists(out));
 }
+
+// The job's size is checked before anything is allocated: a count that cannot fit its region at
+// the densest packing of spheres (0.74), and a pile or layer the machine's memory cannot hold, are
+// bad input naming the key, refused at once (not after minutes of insertion or a bad_alloc).
+TEST_F(cli_run, AJobTooBigForItsRegionOrForTheMemoryIsRefusedAtOnce) {
+  const std::string scene = write("tiny.yaml", tiny_scene);
+  const std::string out = (dir_ / "results").string();
+  // The region holds 0.7405 * (3e-4)^2 * 2e-4 m3 / (pi/6 * mean d^3) = 1454 particles of 20 and 30 um.
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out + "' --set insert[0].count=1500"), 2);
+  EXPECT_NE(err_.find("insert[0].count (from --set): expected at most 1.45e+03 particles"), std::string::npos) << err_;
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out + "' --set insert[0].count=1000000000000"), 2);
+  EXPECT_NE(err_.find("the densest packing of spheres"), std::string::npos) << err_;
+  const std::string src = POWDERBED_SOURCE_DIR;
+  EXPECT_EQ(run("repose " + src + "/data/paper/repose.yaml --out '" + out + "' --set base.diameter=0.02"), 2);
+  EXPECT_NE(err_.find("expected a job this machine can hold"), std::string::npos) << err_;
+  EXPECT_EQ(run("slip " + src + "/data/paper/slip.yaml --out '" + out +
+                "' --set layer.length_diameters=100000 --set layer.width_diameters=100000"),
+            2);
+  EXPECT_NE(err_.find("layer: expected a job this machine can hold"), std::string::npos) << err_;
+  EXPECT_EQ(lines_of(err_).size(), 1u) << err_;
+  EXPECT_FALSE(fs::exists(out));
+}
