@@ -1,6 +1,6 @@
 #pragma once
 // powderbed calibrate FILE.yaml --out DIR [--set KEY=VALUE]... [--threads N] [--parallel N]
-// (issue 5, calibration/calibrate_config.hpp, docs/calibration.md).
+// (calibration/calibrate_config.hpp, docs/calibration.md).
 #include <CLI/CLI.hpp>
 #include <string>
 #include <vector>

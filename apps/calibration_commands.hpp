@@ -1,5 +1,5 @@
 #pragma once
-// The virtual calibration experiments (issue 4), see calibration/repose.hpp and calibration/slip.hpp:
+// The virtual calibration experiments, see calibration/repose.hpp and calibration/slip.hpp:
 //   powderbed repose FILE.yaml --out DIR [--set KEY=VALUE]... [--threads N] [--quiet]
 //   powderbed slip   FILE.yaml --out DIR [--set KEY=VALUE]... [--threads N] [--quiet]
 // Each writes DIR/summary.json (angle_deg, particles, simulated_time_s, wall_time_s, settled, ...)

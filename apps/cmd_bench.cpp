@@ -1,4 +1,4 @@
-// powderbed bench: speed of the engine on the paper's spreading bed (issue: DEM core, item 6).
+// powderbed bench: speed of the engine on the paper's spreading bed.
 // Builds the Table 1 geometry, fills it with 4500 particles of the paper's distribution and
 // settles them once (cached beside the executable), then times N steps at dt 4e-8 s of
 // (a) the settled bed at rest and (b) the blade moving at 100 mm/s, for each thread count.

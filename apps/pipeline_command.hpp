@@ -1,5 +1,5 @@
 #pragma once
-// powderbed pipeline FILE.yaml --out DIR: the main job end to end (issue 7, item 1):
+// powderbed pipeline FILE.yaml --out DIR: the main job end to end:
 //   1. calibrate (DIR/calibration), as `powderbed calibrate CAL.yaml --out DIR/calibration`;
 //   2. the spreading study with the fitted set (DIR/spreading), as
 //      `powderbed spread SPREAD.yaml --out DIR/spreading --calibration DIR/calibration`;

@@ -1,5 +1,5 @@
 #pragma once
-// powderbed spread FILE.yaml --out DIR: the spreading study (issue 6), see studies/spread_study.hpp.
+// powderbed spread FILE.yaml --out DIR: the spreading study, see studies/spread_study.hpp.
 #include <CLI/CLI.hpp>
 #include <string>
 #include <vector>

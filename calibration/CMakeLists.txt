@@ -5,7 +5,7 @@ add_library(powderbed_calibration
 target_include_directories(powderbed_calibration PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(powderbed_calibration PUBLIC powderbed_core powderbed_studies powderbed_io)
 
-# Calibration search (issue 5): grid, NLopt and surrogate strategies over the experiments above.
+# Calibration search: grid, NLopt, surrogate and Newton strategies over the experiments above.
 target_sources(powderbed_calibration PRIVATE
   calibrate.cpp calibrate_store.cpp calibrate_batch.cpp calibrate_config.cpp calibrate_report.cpp grid.cpp nlopt_search.cpp
   surrogate.cpp newton.cpp identifiability.cpp)

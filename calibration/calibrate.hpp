@@ -1,5 +1,5 @@
 #pragma once
-// Calibration of material parameters (issue 5): a search over the free parameters (default mu_s
+// Calibration of material parameters: a search over the free parameters (default mu_s
 // and k) so that the virtual angle of repose and slipping angle match the measured ones.
 //
 // The experiment is an injectable function `AnglesFn` (x, seed) -> {repose, slip} so that tests can

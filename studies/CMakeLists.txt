@@ -3,7 +3,7 @@ add_library(powderbed_studies spreading_geometry.cpp bed_fill.cpp)
 target_include_directories(powderbed_studies PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(powderbed_studies PUBLIC powderbed_core)
 
-# The spreading study (issue 6): bed analysis, config, cases and the sweep. It reuses the
+# The spreading study: bed analysis, config, cases and the sweep. It reuses the
 # five-point repose extractor of calibration/ and io/, and calibration links powderbed_studies,
 # so it is a library of its own. apps/ is added after this directory; a deferred call attaches
 # the library to the commands (powderbed_app_lib) once that target exists.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# PowderBed vs LIGGGHTS, side by side on this machine (issue 3, item 1; not part of CI).
+# PowderBed vs LIGGGHTS, side by side on this machine (not part of CI).
 #
 # Runs `powderbed bench` (1 and 2 OpenMP threads) and LIGGGHTS (1 and 2 MPI processes) back to
 # back on the same case: the paper's spreading bed, 4500 particles settled once by PowderBed (its
