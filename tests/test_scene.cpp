@@ -324,15 +324,27 @@ TEST(scene_file, UnreadableAndSyntacticallyBrokenFiles) {
   EXPECT_NE(std::string(empty.what()).find("expected a map"), std::string::npos);
 }
 
+// Too many particles for the region (1e-3 x 1e-3 x 4e-4 m of 20 and 30 um spheres: 32,330 at the
+// densest packing, and random insertion jams near a third of the volume): more than the densest
+// packing holds is refused as the file is read, naming the count; fewer that random insertion
+// still cannot place fail when the scene is built, on the same entry.
 TEST(scene_file, InsertionTooFullIsAnInputErrorOnItsEntry) {
   TempDir dir;
-  const std::string path = dir.write("full.yaml", edited(44, "  - count: 100000"));
-  const auto s = pb::io::load_scene(path);
+  const std::string beyond = dir.write("beyond.yaml", edited(44, "  - count: 100000"));
+  try {
+    pb::io::load_scene(beyond);
+    FAIL() << "no InputError";
+  } catch (const pb::io::InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(beyond + ":44: insert[0].count: expected at most ", 0), 0u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("densest packing"), std::string::npos) << e.what();
+  }
+  const std::string full = dir.write("full.yaml", edited(44, "  - count: 25000"));
+  const auto s = pb::io::load_scene(full);
   try {
     pb::io::build_simulation(s);
     FAIL() << "no InputError";
   } catch (const pb::io::InputError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind(path + ":44: insert[0]: ", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(full + ":44: insert[0]: ", 0), 0u) << e.what();
   }
 }
 
