@@ -24,29 +24,16 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from compare_ramp import write_inputs  # noqa: E402  (the same layer and materials for both checks)
+from compare_ramp import dump_frames, write_inputs  # noqa: E402  (the same layer and materials for both checks)
 
 
 def median_displacements(dump, n_particles):
     """Median down-slope (-x) displacement at every dump frame."""
     frames, first = [], None
-    with open(dump) as fh:
-        lines = fh.read().split("\n")
-    i = 0
-    while i < len(lines):
-        if lines[i].startswith("ITEM: NUMBER OF ATOMS"):
-            n = int(lines[i + 1])
-            j = i + 1
-            while not lines[j].startswith("ITEM: ATOMS"):
-                j += 1
-            a = np.array([list(map(float, l.split())) for l in lines[j + 1:j + 1 + n]])
-            a = a[np.argsort(a[:, 0])]
-            if first is None:
-                first = a
-            frames.append(float(np.median(-(a[:, 1] - first[:, 1]))))
-            i = j + 1 + n
-        else:
-            i += 1
+    for a in dump_frames(dump):
+        if first is None:
+            first = a
+        frames.append(float(np.median(-(a[:, 1] - first[:, 1]))))
     return frames
 
 

@@ -76,11 +76,8 @@ def write_inputs(result_dir, work):
     return summary, config, mean_d, int(fixed.sum())
 
 
-def layer_motion(dump, distance, frame):
-    """Per frame: the mass-mean and mass-median down-slope (-x) velocity of the dumped (free)
-    particles, from their displacements since the frame before, and the mass fraction moved at
-    least `distance` since the first frame."""
-    mean, median, moved, first, last, mass = [], [], [], None, None, None
+def dump_frames(dump):
+    """The frames of a LIGGGHTS text dump, each an array of its atom rows sorted by id (column 0)."""
     with open(dump) as fh:
         lines = fh.read().split("\n")
     i = 0
@@ -91,19 +88,27 @@ def layer_motion(dump, distance, frame):
             while not lines[j].startswith("ITEM: ATOMS"):
                 j += 1
             a = np.array([list(map(float, l.split())) for l in lines[j + 1:j + 1 + n]])
-            a = a[np.argsort(a[:, 0])]
-            if first is None:
-                first, last, mass = a, a, a[:, 1]
-            v = -(a[:, 2] - last[:, 2]) / frame
-            order = np.argsort(-v)
-            half = np.searchsorted(np.cumsum(mass[order]), 0.5 * mass.sum())
-            mean.append(float((mass * v).sum() / mass.sum()))
-            median.append(float(v[order][min(half, n - 1)]))
-            moved.append(float(mass[-(a[:, 2] - first[:, 2]) >= distance].sum() / mass.sum()))
-            last = a
+            yield a[np.argsort(a[:, 0])]
             i = j + 1 + n
         else:
             i += 1
+
+
+def layer_motion(dump, distance, frame):
+    """Per frame: the mass-mean and mass-median down-slope (-x) velocity of the dumped (free)
+    particles, from their displacements since the frame before, and the mass fraction moved at
+    least `distance` since the first frame."""
+    mean, median, moved, first, last, mass = [], [], [], None, None, None
+    for a in dump_frames(dump):
+        if first is None:
+            first, last, mass = a, a, a[:, 1]
+        v = -(a[:, 2] - last[:, 2]) / frame
+        order = np.argsort(-v)
+        half = np.searchsorted(np.cumsum(mass[order]), 0.5 * mass.sum())
+        mean.append(float((mass * v).sum() / mass.sum()))
+        median.append(float(v[order][min(half, len(a) - 1)]))
+        moved.append(float(mass[-(a[:, 2] - first[:, 2]) >= distance].sum() / mass.sum()))
+        last = a
     return np.array(mean), np.array(median), np.array(moved)
 
 
