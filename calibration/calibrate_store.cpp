@@ -18,6 +18,16 @@ namespace fs = std::filesystem;
 
 namespace pb::calibration::detail {
 
+bool EvaluationStore::evaluated_near(const std::vector<double>& u, double tolerance) const {
+  for (const Evaluation& e : history_) {
+    const std::vector<double> v = to_u(e.x);
+    double d2 = 0.0;
+    for (std::size_t j = 0; j < u.size(); ++j) d2 += (v[j] - u[j]) * (v[j] - u[j]);
+    if (std::sqrt(d2) < tolerance) return true;
+  }
+  return false;
+}
+
 EvaluationStore::EvaluationStore(const CalibrateSettings& s, AnglesFn fn, std::string out_dir,
                                  EvaluationObserver observer)
     : s_(s), world_(parallel::world()), fn_(std::move(fn)), out_(std::move(out_dir)), observer_(std::move(observer)) {

@@ -82,9 +82,7 @@ void run_newton(EvaluationStore& store, CalibrateResult& r) {
       // from the best point towards the middle of the bounds, where the angles are steeper.
       std::vector<double> u(p);
       for (std::size_t j = 0; j < p; ++j) u[j] = centre[j] + std::clamp(0.5 - centre[j], -s.newton_step, s.newton_step);
-      bool seen = false;
-      for (const auto& e : store.history()) seen = seen || distance(store.to_u(e.x), u) < 1e-4;
-      if (seen) {
+      if (store.evaluated_near(u)) {
         r.stop_reason = "no local model: too few evaluations measured both angles";
         return;
       }
@@ -107,8 +105,7 @@ void run_newton(EvaluationStore& store, CalibrateResult& r) {
     bool fresh = false;
     for (int halving = 0; halving < 4 && !fresh; ++halving, step *= 0.5) {
       for (std::size_t j = 0; j < p; ++j) u[j] = std::clamp(centre[j] + step(j), 0.0, 1.0);
-      fresh = std::none_of(store.history().begin(), store.history().end(),
-                           [&](const Evaluation& e) { return distance(store.to_u(e.x), u) < 1e-4; });
+      fresh = !store.evaluated_near(u);
     }
     if (!fresh) {
       r.stop_reason = "the Newton step leads to an evaluated point (stalled: a bound, or the targets out of reach)";

@@ -30,6 +30,9 @@ class EvaluationStore {
   int reused() const { return reused_; }
   std::vector<double> to_x(const std::vector<double>& u) const;
   std::vector<double> to_u(const std::vector<double>& x) const;
+  // Whether a point within `tolerance` (Euclidean, in u) of u was evaluated already: a search
+  // that proposes it again has stalled.
+  bool evaluated_near(const std::vector<double>& u, double tolerance = 1e-4) const;
   const CalibrateSettings& settings() const { return s_; }
 
  private:

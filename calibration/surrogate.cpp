@@ -178,14 +178,9 @@ void run_surrogate(EvaluationStore& store, CalibrateResult& r) {
     }
     const Surfaces surfaces = fit_surfaces(store.history(), store);
     const std::vector<double> u = propose(surfaces, store);
-    for (const auto& e : store.history()) {
-      double d = 0.0;
-      const auto v = store.to_u(e.x);
-      for (std::size_t j = 0; j < u.size(); ++j) d = std::max(d, std::abs(v[j] - u[j]));
-      if (d < 1e-4) {
-        r.stop_reason = "surrogate proposes an evaluated point (stalled)";
-        return;
-      }
+    if (store.evaluated_near(u)) {
+      r.stop_reason = "surrogate proposes an evaluated point (stalled)";
+      return;
     }
     store.evaluate_one(u, "surrogate");
   }

@@ -1,4 +1,5 @@
 #include "studies/bed_analysis.hpp"
+#include "studies/format_text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -159,16 +160,6 @@ namespace {
 
 constexpr double degree = std::numbers::pi / 180.0;
 
-// printf-style formatting into a std::string (at most 511 characters).
-std::string format_text(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-std::string format_text(const char* fmt, ...) {
-  char buffer[512];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buffer, sizeof buffer, fmt, args);
-  va_end(args);
-  return buffer;
-}
 
 // The particles the heap is read from: everything within the window ahead of the blade (y
 // collapsed: the heap is uniform across the periodic width); and the heap's own count and mass.

@@ -26,6 +26,7 @@
 #include "io/version.hpp"
 #include "studies/bed_analysis.hpp"
 #include "studies/bed_fill.hpp"
+#include "studies/format_text.hpp"
 #include "studies/spread_checkpoint.hpp"
 #include "studies/spread_log.hpp"
 
@@ -48,20 +49,11 @@ void log_line(const CaseRunOptions& o, const std::string& text) {
   std::fflush(stderr);
 }
 
-std::string format(const char* fmt, ...) {
-  char buffer[1024];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buffer, sizeof buffer, fmt, args);
-  va_end(args);
-  return buffer;
-}
 
 }  // namespace detail
 
 namespace {
 
-using detail::format;
 using detail::log_line;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -164,7 +156,7 @@ StageStats settle_stage(Simulation& sim, const RestCriterion& rest, const char* 
         snaps.offer(sim, stage, {{"blade_front_x_m", blade_front}});
         if (clock.report_due())
           log_line(o,
-                   format("%s: %s t = %.4g s (%.0f %% of at most %.3g s), "
+                   format_text("%s: %s t = %.4g s (%.0f %% of at most %.3g s), "
                           "KE/particle %.3g J, %.3g particle-steps/s, ETA at most %s",
                           c.name.c_str(), stage, sim.time() - t0, 100.0 * (sim.time() - t0) / rest.max_time,
                           rest.max_time, s.kinetic_energy_per_particle, clock.rate(),
@@ -258,7 +250,7 @@ FillRecord fill_stage(Simulation& sim, const SpreadConfig& cfg, const SpreadingL
   sim.prepare();
   const StageStats stats = settle_stage(sim, cfg.fill_rest, "fill", c, o, snaps, blade_front);
   if (!stats.settled)
-    log_line(o, format("%s: warning: the fill did not come to rest within %.3g s", c.name.c_str(),
+    log_line(o, format_text("%s: warning: the fill did not come to rest within %.3g s", c.name.c_str(),
                        cfg.fill_rest.max_time));
   r.steps = stats.steps;
   r.simulated_time = stats.simulated_time;
@@ -293,7 +285,7 @@ void publish_shared_fill(const std::string& checkpoint, const std::string& share
   if (!error) fs::rename(temporary, shared, error);
   if (error) {
     fs::remove(temporary, error);
-    log_line(o, format("%s: warning: could not share the filled bed as %s", c.name.c_str(), shared.c_str()));
+    log_line(o, format_text("%s: warning: could not share the filled bed as %s", c.name.c_str(), shared.c_str()));
   }
 }
 
@@ -384,7 +376,7 @@ json fill_key(const SpreadConfig& config, const SpreadCase& c) {
 }
 
 std::string shared_fill_path(const std::string& fill_dir, const SpreadConfig& config, const SpreadCase& c) {
-  const std::string name = format("gap%.4gum-seed%llu-%s.h5", c.layer_gap * 1e6,
+  const std::string name = format_text("gap%.4gum-seed%llu-%s.h5", c.layer_gap * 1e6,
                                   static_cast<unsigned long long>(c.seed),
                                   Fnv1a().add(fill_key(config, c).dump()).hex().c_str());
   return (fs::path(fill_dir) / name).string();
@@ -442,10 +434,10 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     FillRecord filled_record;
     json fill_reused_from = nullptr;
     if (read_fill_checkpoint(checkpoint, key, sim, filled_record, snaps)) {
-      log_line(o, format("%s: resuming from the filled bed in %s", c.name.c_str(), checkpoint.c_str()));
+      log_line(o, format_text("%s: resuming from the filled bed in %s", c.name.c_str(), checkpoint.c_str()));
       fill_reused_from = checkpoint;
     } else if (!shared.empty() && read_fill_checkpoint(shared, key, sim, filled_record, snaps)) {
-      log_line(o, format("%s: starting from the shared filled bed %s", c.name.c_str(), shared.c_str()));
+      log_line(o, format_text("%s: starting from the shared filled bed %s", c.name.c_str(), shared.c_str()));
       fill_reused_from = shared;
     } else {
       filled_record = fill_stage(sim, cfg, layout, c, o, snaps, blade_front());
@@ -454,7 +446,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       if (!shared.empty()) publish_shared_fill(checkpoint, shared, c, o);
     }
     if (filled_record.git_revision != git_revision())
-      log_line(o, format("%s: warning: the filled bed was made by revision %s, this build is %s",
+      log_line(o, format_text("%s: warning: the filled bed was made by revision %s, this build is %s",
                          c.name.c_str(), filled_record.git_revision.c_str(), git_revision()));
     const std::size_t inserted = filled_record.inserted, spill = filled_record.spill;
     const double spill_mass = filled_record.spill_mass;
@@ -518,7 +510,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
       if (done % sample_every == 0 || done == spread_steps) sample_heap();
       snaps.offer(sim, "spread", {{"blade_front_x_m", blade_front()}});
       if (clock.report_due())
-        log_line(o, format("%s: spread t = %.4g s of %.4g s (%.0f %%), blade at x = %.4g m, "
+        log_line(o, format_text("%s: spread t = %.4g s of %.4g s (%.0f %%), blade at x = %.4g m, "
                            "%.3g particle-steps/s, ETA %s",
                            c.name.c_str(), sim.time() - spread_t0, duration,
                            100.0 * static_cast<double>(done) / static_cast<double>(spread_steps),
@@ -531,7 +523,7 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     stage = "relax";
     const StageStats relax_stats = settle_stage(sim, cfg.relax_rest, "relax", c, o, snaps, blade_front());
     if (!relax_stats.settled)
-      log_line(o, format("%s: warning: the bed did not come to rest within %.3g s after the blade stopped",
+      log_line(o, format_text("%s: warning: the bed did not come to rest within %.3g s after the blade stopped",
                          c.name.c_str(), cfg.relax_rest.max_time));
 
     // ---- analysis
@@ -688,13 +680,13 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     for (std::size_t i = 0; i < P.size(); ++i) {
       if (P.id[i] != e.particle_a) continue;
       const Vec3 x = P.position[i];
-      where = format(" (particle %lld: d = %.3g um at x = %.4g, z = %.4g um",
+      where = format_text(" (particle %lld: d = %.3g um at x = %.4g, z = %.4g um",
                      static_cast<long long>(e.particle_a), 2e6 * P.radius[i], 1e6 * x.x(), 1e6 * x.z());
       if (e.particle_b < 0) {
         const std::string wall = deepest_wall(sim, x, P.radius[i]);
         if (!wall.empty()) where += ", wall '" + wall + "'";
       }
-      where += format("; blade front at x = %.4g um, stage %s)", 1e6 * blade_front(), stage);
+      where += format_text("; blade front at x = %.4g um, stage %s)", 1e6 * blade_front(), stage);
     }
     try {
       fs::create_directories(case_dir);

@@ -19,7 +19,6 @@ using nlohmann::json;
 
 namespace pb::studies {
 
-using detail::format;
 using detail::log_line;
 
 namespace {
@@ -29,8 +28,8 @@ std::string steady_angle_text(const json& heap) {
   const json& fit = heap["steady_angle_deg"];
   if (!fit.is_number()) return "none (" + heap.value("plateau_reason", std::string("no plateau")) + ")";
   const json& chord = heap["steady_chord_angle_deg"];
-  return format("%.1f deg (chord %s)", fit.get<double>(),
-                chord.is_number() ? format("%.1f deg", chord.get<double>()).c_str() : "n/a");
+  return format_text("%.1f deg (chord %s)", fit.get<double>(),
+                chord.is_number() ? format_text("%.1f deg", chord.get<double>()).c_str() : "n/a");
 }
 
 }  // namespace
@@ -83,11 +82,11 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
     std::string why;
     if (case_finished(cfg, c, case_directory(so.out_dir, c), &why)) {
       ++out.skipped;
-      log_line(base, format("skip %s (finished)", c.name.c_str()));
+      log_line(base, format_text("skip %s (finished)", c.name.c_str()));
       continue;
     }
     if (why.find("different config") != std::string::npos)
-      log_line(base, format("rerun %s: %s", c.name.c_str(), why.c_str()));
+      log_line(base, format_text("rerun %s: %s", c.name.c_str(), why.c_str()));
     pending.push_back(c);
   }
 
@@ -105,25 +104,25 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
     for (std::size_t k = next++; k < pending.size(); k = next++) {
       const SpreadCase& c = pending[k];
       const std::size_t index = ++started;
-      log_line(o, format("start %s (%zu of %zu here) on %d thread(s)", c.name.c_str(), index, pending.size(),
+      log_line(o, format_text("start %s (%zu of %zu here) on %d thread(s)", c.name.c_str(), index, pending.size(),
                          per_case));
       try {
         const json r = run_spread_case(cfg, c, case_directory(so.out_dir, c), o);
-        log_line(o, format("done %s in %.1f s wall: steady angle %s, reservoir mass fraction %.3f, "
+        log_line(o, format_text("done %s in %.1f s wall: steady angle %s, reservoir mass fraction %.3f, "
                            "%zu particles in the bed, %zu crushed",
                            c.name.c_str(), r["wall_time_s"].get<double>(), steady_angle_text(r["heap"]).c_str(),
                            r["reservoir"]["mass_fraction"].get<double>(),
                            r["bed"]["total_particles"].get<std::size_t>(),
                            r["crushed"]["count"].get<std::size_t>()));
       } catch (const std::exception& e) {
-        log_line(o, format("FAILED %s: %s", c.name.c_str(), e.what()));
+        log_line(o, format_text("FAILED %s: %s", c.name.c_str(), e.what()));
         std::lock_guard<std::mutex> lock(failures_mutex);
         out.failures.push_back(c.name + ": " + e.what());
       }
     }
   };
   if (!pending.empty()) {
-    log_line(base, format("%zu case(s) to run, %d at a time with %d thread(s) each", pending.size(), jobs,
+    log_line(base, format_text("%zu case(s) to run, %d at a time with %d thread(s) each", pending.size(), jobs,
                           per_case));
     if (jobs == 1) {
       worker();
