@@ -347,11 +347,18 @@ void write_checkpoint(const std::string& path, const Checkpoint& checkpoint) {
 
 Checkpoint read_checkpoint(const std::string& path) {
   detail::h5_silence_errors();
-  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error("no such file: " + path);
+  if (std::filesystem::is_directory(path)) throw std::runtime_error(path + ": a folder, not a checkpoint file");
+  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path + ": no such file");
+  // A file HDF5 cannot open is damaged (cut short, overwritten) or of another kind: that is what
+  // the reader is told, not the library's words.
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw std::runtime_error(path + ": not a checkpoint file (damaged, cut short or of another kind)");
   try {
     return read_file(path);
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(path + ": " + e.what());
+    const std::string what = e.what();
+    if (what.rfind("HDF5: ", 0) == 0)
+      throw std::runtime_error(path + ": a checkpoint file that cannot be read (damaged or cut short)");
+    throw std::runtime_error(path + ": " + what);
   }
 }
 

@@ -185,9 +185,16 @@ SceneConfig parse_scene(const YamlDocument& doc) {
     throw root.error("particles", "at least one entry in particles or insert", "none");
 
   const SizeRange sizes = size_range(scene);
+  detail::check_particles_fit(root, scene.settings.domain, 2.0 * sizes.largest_radius);
+  detail::check_initial_overlaps(root, scene.settings.domain, scene.particles, scene.settings.max_overlap_fraction);
   scene.timestep = read_timestep(root, scene, sizes);
   scene.settings.timestep = scene.timestep.timestep;
   check_periodic_lengths(root, scene.settings, sizes);
+  // 1e13 steps is years of wall time at any speed: a larger count is a typo (and would overflow).
+  const double steps = scene.duration / scene.settings.timestep;
+  if (!(steps <= 1e13))
+    throw root.error("duration", "a duration of at most 1e13 time steps of " + format_number(scene.settings.timestep) + " s",
+                     format_number(scene.duration) + " s (" + format_number(steps) + " steps)");
   return scene;
 }
 

@@ -22,6 +22,13 @@ void read_insertions(const MapReader& root, const MaterialIndex& materials, cons
                      SceneConfig& scene);
 std::vector<Wall> read_walls(const MapReader& root, const MaterialIndex& materials);
 
+// The domain holds the largest particle along every non-periodic axis.
+void check_particles_fit(const MapReader& root, const Domain& d, double largest_diameter);
+// No two given particles overlap by more than the engine allows (max_overlap_fraction of the
+// smaller radius, periodic images included); the error names both, at the later one's line.
+void check_initial_overlaps(const MapReader& root, const Domain& d, const std::vector<SceneParticle>& particles,
+                            double max_overlap_fraction);
+
 // "[x, y, z]" for messages.
 std::string format_vec3(const Vec3& v);
 

@@ -71,6 +71,57 @@ YAML::Node existing_child(const YAML::Node& node, const PathPart& part) {
 
 }  // namespace
 
+std::string set_value(YAML::Node& root, const std::string& key, const YAML::Node& value, const std::string& file,
+                      int line) {
+  const Location where{file, key, line, line == 0};
+  const std::vector<PathPart> parts = split_key_path(key, where);
+  YAML::Node node;
+  node.reset(root);
+  std::string path;
+  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
+    const bool index = node.IsSequence();
+    const YAML::Node next = existing_child(node, parts[k]);
+    path = child_name(path, parts[k], index);
+    if (!next.IsDefined() || !(next.IsMap() || next.IsSequence()))
+      throw InputError(Location{file, path, line, line == 0}, "an existing map or list to set '" + key + "' in",
+                       next.IsDefined() ? describe_node(next) : "no such key");
+    node.reset(next);
+  }
+  const PathPart& last = parts.back();
+  if (node.IsSequence()) {
+    YAML::Node target = existing_child(node, last);
+    path = child_name(path, last, true);
+    if (!target.IsDefined())
+      throw InputError(Location{file, path, line, line == 0},
+                       "an index below the list's length " + std::to_string(node.size()), last.text);
+    target = value;
+  } else if (node.IsMap() && !last.bracketed) {
+    path = child_name(path, last, false);
+    YAML::Node target = existing_child(node, last);
+    if (value.IsNull())
+      node.remove(last.text);  // KEY=~ removes the key: its default applies
+    else if (target.IsDefined())
+      target = value;
+    else
+      node[last.text] = value;  // a new key: the schema accepts or rejects it
+  } else {
+    throw InputError(where, "a map or list to set '" + key + "' in", describe_node(node));
+  }
+  return path;
+}
+
+YAML::Node existing_value(const YAML::Node& root, const std::string& key) {
+  const std::vector<PathPart> parts = split_key_path(key, Location{"", key, 0, false});
+  YAML::Node node;
+  node.reset(root);
+  for (const PathPart& part : parts) {
+    const YAML::Node next = existing_child(node, part);
+    if (!next.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
+    node.reset(next);
+  }
+  return node;
+}
+
 std::string apply_override(YAML::Node& root, const std::string& assignment, const std::string& file) {
   const auto eq = assignment.find('=');
   const std::string key = trim(assignment.substr(0, eq == std::string::npos ? 0 : eq));
@@ -85,45 +136,12 @@ std::string apply_override(YAML::Node& root, const std::string& assignment, cons
   } catch (const YAML::Exception& e) {
     throw InputError(where, "a YAML value", "'" + text + "' (" + e.msg + ")");
   }
-
-  const std::vector<PathPart> parts = split_key_path(key, where);
-  YAML::Node node;
-  node.reset(root);
-  std::string path;
-  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
-    const bool index = node.IsSequence();
-    const YAML::Node next = existing_child(node, parts[k]);
-    path = child_name(path, parts[k], index);
-    if (!next.IsDefined() || !(next.IsMap() || next.IsSequence()))
-      throw InputError(Location{file, path, 0, true}, "an existing map or list to set '" + key + "' in",
-                       next.IsDefined() ? describe_node(next) : "no such key");
-    node.reset(next);
-  }
-  const PathPart& last = parts.back();
-  if (node.IsSequence()) {
-    YAML::Node target = existing_child(node, last);
-    path = child_name(path, last, true);
-    if (!target.IsDefined())
-      throw InputError(Location{file, path, 0, true},
-                       "an index below the list's length " + std::to_string(node.size()), last.text);
-    target = value;
-  } else if (node.IsMap() && !last.bracketed) {
-    path = child_name(path, last, false);
-    YAML::Node target = existing_child(node, last);
-    if (target.IsDefined())
-      target = value;
-    else
-      node[last.text] = value;  // a new key: the schema accepts or rejects it
-  } else {
-    throw InputError(Location{file, key, 0, true}, "a map or list to set '" + key + "' in",
-                     describe_node(node));
-  }
-  return path;
+  return set_value(root, key, value, file, 0);
 }
 
 void apply_overrides(YamlDocument& doc, const std::vector<std::string>& assignments) {
   for (const std::string& a : assignments) {
-    doc.overridden_keys.push_back(apply_override(doc.root, a, doc.file));
+    doc.overrides.push_back({apply_override(doc.root, a, doc.file), ""});
   }
 }
 

@@ -17,27 +17,40 @@ namespace pb::io {
 namespace {
 // YAML parsers keep the first of two equal keys and drop the second without a word; a material
 // defined twice would silently be the first. Every map of the document is checked, naming both
-// lines.
-void refuse_duplicate_keys(const YAML::Node& node, const std::string& path, const std::string& file) {
-  if (node.IsSequence()) {
-    for (std::size_t i = 0; i < node.size(); ++i)
-      refuse_duplicate_keys(node[i], path + "[" + std::to_string(i) + "]", file);
-    return;
+// lines. Aliases can make a document refer to itself (`&a [*a]`) or expand exponentially (a
+// "billion laughs"): the walk is bounded in depth and in nodes, far above any config's size.
+struct DuplicateKeyWalk {
+  std::string file;
+  std::size_t nodes = 0;
+  static constexpr int max_depth = 64;
+  static constexpr std::size_t max_nodes = 1000000;
+
+  void walk(const YAML::Node& node, const std::string& path, int depth) {
+    if (depth > max_depth || ++nodes > max_nodes)
+      throw InputError(Location{file, path, std::max(node.Mark().line + 1, 0)},
+                       "a config without aliases that contain themselves or expand past " +
+                           std::to_string(max_nodes) + " values",
+                       depth > max_depth ? "values nested deeper than " + std::to_string(max_depth) + " levels"
+                                         : "more values than that");
+    if (node.IsSequence()) {
+      for (std::size_t i = 0; i < node.size(); ++i) walk(node[i], path + "[" + std::to_string(i) + "]", depth + 1);
+      return;
+    }
+    if (!node.IsMap()) return;
+    std::map<std::string, int> first_line;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      if (!it->first.IsScalar()) continue;
+      const std::string name = it->first.Scalar();
+      const std::string child = path.empty() ? name : path + "." + name;
+      const int line = it->first.Mark().line + 1;
+      const auto [seen, inserted] = first_line.emplace(name, line);
+      if (!inserted)
+        throw InputError(Location{file, child, line}, "each key once in a map",
+                         "'" + name + "' again (first at line " + std::to_string(seen->second) + ")");
+      walk(it->second, child, depth + 1);
+    }
   }
-  if (!node.IsMap()) return;
-  std::map<std::string, int> first_line;
-  for (auto it = node.begin(); it != node.end(); ++it) {
-    if (!it->first.IsScalar()) continue;
-    const std::string name = it->first.Scalar();
-    const std::string child = path.empty() ? name : path + "." + name;
-    const int line = it->first.Mark().line + 1;
-    const auto [seen, inserted] = first_line.emplace(name, line);
-    if (!inserted)
-      throw InputError(Location{file, child, line}, "each key once in a map",
-                       "'" + name + "' again (first at line " + std::to_string(seen->second) + ")");
-    refuse_duplicate_keys(it->second, child, file);
-  }
-}
+};
 }  // namespace
 
 YamlDocument parse_yaml_text(const std::string& text, const std::string& file_label) {
@@ -48,7 +61,7 @@ YamlDocument parse_yaml_text(const std::string& text, const std::string& file_la
   } catch (const YAML::Exception& e) {
     throw InputError(Location{file_label, "", e.mark.line + 1}, "YAML syntax error: " + e.msg);
   }
-  refuse_duplicate_keys(doc.root, "", file_label);
+  DuplicateKeyWalk{file_label}.walk(doc.root, "", 0);
   return doc;
 }
 
@@ -119,14 +132,29 @@ std::optional<double> parse_double(const std::string& text) {
   return x;
 }
 
-bool is_overridden(const YamlDocument& doc, const std::string& path) {
-  for (const std::string& k : doc.overridden_keys) {
-    if (path == k) return true;
-    if (path.size() > k.size() && path.compare(0, k.size(), k) == 0 &&
-        (path[k.size()] == '.' || path[k.size()] == '['))
-      return true;
+// The last override that set `path` or a map or list holding it; null if none did.
+const YamlDocument::Override* override_of(const YamlDocument& doc, const std::string& path) {
+  const YamlDocument::Override* found = nullptr;
+  for (const YamlDocument::Override& o : doc.overrides) {
+    const std::string& k = o.path;
+    if (path == k || (path.size() > k.size() && path.compare(0, k.size(), k) == 0 &&
+                      (path[k.size()] == '.' || path[k.size()] == '[')))
+      found = &o;
   }
-  return false;
+  return found;
+}
+
+// The node an entry is reported at: its key, or its value when the key was added to the tree
+// after parsing (a swept setting) and so has no position of its own.
+YAML::Node reported_node(const YAML::Node& key, const YAML::Node& value) {
+  const auto unmarked = [](const YAML::Mark& m) { return m.pos <= 0 && m.line <= 0 && m.column <= 0; };
+  return unmarked(key.Mark()) && !unmarked(value.Mark()) ? value : key;
+}
+
+// A value given with --set is reported as such; one set from another file (a calibration's
+// summary) is reported in that file.
+Location override_location(const YamlDocument& doc, const YamlDocument::Override& o, const std::string& path) {
+  return o.source.empty() ? Location{doc.file, path, 0, true} : Location{o.source, path, 0, false};
 }
 
 std::string join(std::initializer_list<const char*> words) {
@@ -155,12 +183,12 @@ std::string MapReader::child_path(const std::string& key) const {
 }
 
 Location MapReader::location_of(const std::string& path, const YAML::Node& node) const {
-  if (is_overridden(*doc_, path)) return Location{doc_->file, path, 0, true};
+  if (const YamlDocument::Override* o = override_of(*doc_, path)) return override_location(*doc_, *o, path);
   return Location{doc_->file, path, std::max(node.Mark().line + 1, 0), false};
 }
 
 Location MapReader::location() const {
-  if (is_overridden(*doc_, path_)) return Location{doc_->file, path_, 0, true};
+  if (const YamlDocument::Override* o = override_of(*doc_, path_)) return override_location(*doc_, *o, path_);
   return Location{doc_->file, path_, line_, false};
 }
 
@@ -182,7 +210,7 @@ InputError MapReader::error(const std::string& key, const std::string& message) 
 
 std::optional<MapReader::Entry> MapReader::find(const std::string& key) const {
   for (auto it = node_.begin(); it != node_.end(); ++it)
-    if (it->first.IsScalar() && it->first.Scalar() == key) return Entry{it->first, it->second};
+    if (it->first.IsScalar() && it->first.Scalar() == key) return Entry{reported_node(it->first, it->second), it->second};
   return std::nullopt;
 }
 
@@ -236,7 +264,7 @@ void MapReader::allow_only(std::initializer_list<const char*> allowed) const {
   std::set<std::string> seen;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string name = it->first.IsScalar() ? it->first.Scalar() : describe_node(it->first);
-    const Location where = location_of(child_path(name), it->first);
+    const Location where = location_of(child_path(name), reported_node(it->first, it->second));
     const bool known = std::any_of(allowed.begin(), allowed.end(),
                                    [&](const char* a) { return name == a; });
     if (!it->first.IsScalar() || !known)

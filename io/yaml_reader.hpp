@@ -22,7 +22,13 @@ namespace pb::io {
 struct YamlDocument {
   std::string file;
   YAML::Node root;
-  std::vector<std::string> overridden_keys;  // normalised paths (walls[0].velocity) given with --set
+  // A value set after the file was read: its normalised path (walls[0].velocity) and where it
+  // came from ("" for --set on the command line, else the file, e.g. a calibration's summary).
+  struct Override {
+    std::string path;
+    std::string source;
+  };
+  std::vector<Override> overrides;
 };
 
 // Reads and parses a file; a missing file or a YAML syntax error is an InputError.
@@ -31,12 +37,17 @@ YamlDocument load_yaml_file(const std::string& path);
 YamlDocument parse_yaml_text(const std::string& text, const std::string& file_label);
 
 // `a.b.c=value` (or `walls[0].velocity=[1,0,0]`; `walls.0.velocity` also works): the value is
-// parsed as YAML (scalar, [list] or {map}). Every key but the last must exist; the last may be
+// parsed as YAML (scalar, [list] or {map}); `a.b.c=~` removes the key (its default applies). Every key but the last must exist; the last may be
 // new if its parent map exists (the schema then accepts or rejects it). Returns the normalised
 // path. Errors are InputErrors with `file` as the file name.
 std::string apply_override(YAML::Node& root, const std::string& assignment,
                            const std::string& file = "--set");
 void apply_overrides(YamlDocument& doc, const std::vector<std::string>& assignments);
+// Sets the dotted `key` (as apply_override) to `value`; errors name `file` and `line` (0: --set).
+std::string set_value(YAML::Node& root, const std::string& key, const YAML::Node& value,
+                      const std::string& file, int line);
+// The node at the dotted `key`, or an undefined node if there is none.
+YAML::Node existing_value(const YAML::Node& root, const std::string& key);
 
 // The YAML text of a tree (the resolved config stored with results).
 std::string to_yaml_text(const YAML::Node& root);
@@ -119,7 +130,7 @@ class MapReader {
 
  private:
   struct Entry {
-    YAML::Node key;
+    YAML::Node key;  // where the entry is reported: the key's node, or its value's if the key has no line
     YAML::Node value;
   };
   std::optional<Entry> find(const std::string& key) const;

@@ -303,7 +303,7 @@ TEST_F(cli_run, ProgressLinesOnStderrResultsOnStdout) {
   EXPECT_NE(out_.find("particles"), std::string::npos) << out_;
 }
 
-TEST_F(cli_run, InitialBlowUpExits1BeforeWriting) {
+TEST_F(cli_run, OverlappingInitialParticlesAreRefusedBeforeWriting) {
   std::string text = tiny_scene;
   text.replace(text.find("insert:"), std::string::npos,
                "particles:\n"
@@ -311,11 +311,13 @@ TEST_F(cli_run, InitialBlowUpExits1BeforeWriting) {
                "  - {diameter: 3.0e-5, position: [1.1e-4, 1.0e-4, 1.0e-4], material: powder}\n");
   const std::string scene = write("overlap.yaml", text);
   const fs::path out = dir_ / "never";
-  EXPECT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet"), 1);
+  // 30 um particles 10 um apart overlap by 2/3 of their radius; the engine stops at 0.3.
+  EXPECT_EQ(run("run '" + scene + "' --out '" + out.string() + "' --quiet"), 2);
   const auto lines = lines_of(err_);
   ASSERT_EQ(lines.size(), 1u) << err_;
-  EXPECT_NE(lines[0].find("blow-up"), std::string::npos) << lines[0];
-  EXPECT_NE(lines[0].find("particle 0"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find(scene + ":"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find("particles[1].position"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find("particles[0]"), std::string::npos) << lines[0];
   EXPECT_FALSE(fs::exists(out));
 }
 

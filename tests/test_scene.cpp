@@ -275,6 +275,13 @@ const BrokenCase broken_cases[] = {
     {"unknown particle material", 41, "    material: steel", "particles[0].material", 41},
     {"particle outside domain", 40, "    position: [5.0e-4, 5.0e-4, 2.0e-3]", "particles[0].position", 40},
     {"velocity not a vector", 42, "    velocity: fast", "particles[0].velocity", 42},
+    {"overlapping particles", 42,
+     "    velocity: [0, 0, -0.1]\n  - diameter: 2.0e-5\n    position: [5.05e-4, 5.0e-4, 5.0e-4]\n    material: powder",
+     "particles[1].position", 44},
+    {"overlapping across the periodic x boundary", 40,
+     "    position: [1.0e-6, 5.0e-4, 5.0e-4]\n    material: powder\n  - diameter: 2.0e-5\n"
+     "    position: [9.99e-4, 5.0e-4, 5.0e-4]",
+     "particles[1].position", 43},
     {"count 0", 44, "  - count: 0", "insert[0].count", 44},
     {"count not integer", 44, "  - count: 2.5", "insert[0].count", 44},
     {"region min >= max", 45, "    region: {min: [0, 0, 1.0e-4], max: [1.0e-3, 1.0e-3, 1.0e-4]}",
@@ -302,6 +309,32 @@ TEST(scene_file, BrokenInputsNameFileKeyAndLine) {
     EXPECT_EQ(e.key(), c.key);
     EXPECT_EQ(e.file(), path);
   }
+}
+
+TEST(scene_file, ParticlesOverlappingLessThanTheEngineAllowsAreAccepted) {
+  TempDir dir;
+  // Two 20 um particles 19 um apart: an overlap of 1 um, 10 % of the radius (the limit is 30 %).
+  const std::string path = dir.write("touching.yaml", edited(42, std::string("    velocity: [0, 0, -0.1]\n"
+                                                                "  - diameter: 2.0e-5\n"
+                                                                "    position: [5.19e-4, 5.0e-4, 5.0e-4]\n"
+                                                                "    material: powder")));
+  EXPECT_EQ(pb::io::load_scene(path).particles.size(), 2u);
+}
+
+TEST(scene_file, ADomainSmallerThanAParticleIsRefused) {
+  TempDir dir;
+  const std::string text = R"(materials:
+  powder: {density: 9187, youngs_modulus: 2e8, poisson_ratio: 0.3, restitution: 0.7,
+           sliding_friction: 0.7, rolling_friction: 0.15, cohesion_energy_density: 9e4}
+domain: {min: [0, 0, 0], max: [1.0e-3, 1.0e-3, 1.5e-5]}
+timestep: 1e-8
+duration: 1e-5
+particles: [{diameter: 2.0e-5, position: [5e-4, 5e-4, 7.5e-6], material: powder}]
+)";
+  const pb::io::InputError e = expect_input_error(dir.write("flat.yaml", text));
+  EXPECT_EQ(e.key(), "domain.max");
+  EXPECT_EQ(e.line(), 4);
+  EXPECT_NE(std::string(e.what()).find("axis z"), std::string::npos) << e.what();
 }
 
 TEST(scene_file, MessageHasExpectedAndGot) {
