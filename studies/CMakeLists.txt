@@ -7,7 +7,7 @@ target_link_libraries(powderbed_studies PUBLIC powderbed_core)
 # five-point repose extractor of calibration/ and io/, and calibration links powderbed_studies,
 # so it is a library of its own. apps/ is added after this directory; a deferred call attaches
 # the library to the commands (powderbed_app_lib) once that target exists.
-add_library(powderbed_spreading bed_analysis.cpp spread_config.cpp spread_study.cpp spread_checkpoint.cpp spread_aggregate.cpp
+add_library(powderbed_spreading bed_analysis.cpp spread_config.cpp sweep_points.cpp spread_study.cpp spread_checkpoint.cpp spread_aggregate.cpp
             spread_sweep.cpp)
 target_include_directories(powderbed_spreading PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(powderbed_spreading PUBLIC powderbed_studies powderbed_calibration powderbed_io

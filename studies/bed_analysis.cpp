@@ -143,6 +143,23 @@ PowderSample analyze_reservoir(const std::vector<Vec3>& positions, const std::ve
   return s;
 }
 
+double surface_level(const std::vector<Vec3>& positions, const std::vector<double>& radii, double x_begin,
+                     double x_end, double column_width, double floor) {
+  if (positions.size() != radii.size()) throw std::invalid_argument("surface_level: positions and radii differ in length");
+  if (!(x_end > x_begin) || !(column_width > 0.0)) throw std::invalid_argument("surface_level: an empty range");
+  const auto columns = static_cast<std::size_t>(std::max(1.0, std::floor((x_end - x_begin) / column_width)));
+  std::vector<double> top(columns, floor);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const double x = positions[i].x();
+    if (x < x_begin || x >= x_end) continue;
+    const auto k = std::min(columns - 1, static_cast<std::size_t>((x - x_begin) / (x_end - x_begin) * columns));
+    top[k] = std::max(top[k], positions[i].z() + radii[i]);
+  }
+  double sum = 0.0;
+  for (double t : top) sum += t - floor;
+  return sum / static_cast<double>(columns);
+}
+
 PowderSample analyze_powder(const std::vector<double>& radii, const std::vector<double>& masses) {
   if (radii.size() != masses.size())
     throw std::invalid_argument("analyze_powder: radii and masses differ in length");

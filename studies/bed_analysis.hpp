@@ -91,6 +91,11 @@ struct PowderSample {
 
 PowderSample analyze_reservoir(const std::vector<Vec3>& positions, const std::vector<double>& radii,
                                const std::vector<double>& masses, const ReservoirRegion& region);
+// The mean height of a settled powder's free surface over [x_begin, x_end): the highest particle
+// top in each column `column_width` wide, averaged over the columns (an empty column counts as
+// `floor`), less `floor`. The fill height a reader of a side view would give.
+double surface_level(const std::vector<Vec3>& positions, const std::vector<double>& radii, double x_begin,
+                     double x_end, double column_width, double floor);
 // All the particles given (the feedstock).
 PowderSample analyze_powder(const std::vector<double>& radii, const std::vector<double>& masses);
 

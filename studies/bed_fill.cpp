@@ -17,9 +17,9 @@ void insert_fill_cloud(Simulation& sim, const SpreadingLayout& layout, const Fil
   const double cloud_height = fill.count * mean_volume / (fill.cloud_packing * area);
   InsertionSpec spec;
   spec.count = fill.count;
-  spec.region_min = Vec3(layout.accumulation_begin, layout.domain.min.y(), 0.0);
+  spec.region_min = Vec3(layout.accumulation_begin, layout.domain.min.y(), layout.feed_floor);
   spec.region_max = Vec3(layout.accumulation_end, layout.domain.max.y(),
-                         std::min(cloud_height, layout.domain.max.z()));
+                         std::min(layout.feed_floor + cloud_height, layout.domain.max.z()));
   spec.diameters = fill.diameters;
   spec.number_fractions = fill.number_fractions;
   spec.seed = fill.seed;

@@ -48,19 +48,28 @@ void add_if_number(const json& object, const char* key, std::vector<double>& val
   if (object.contains(key) && object[key].is_number()) values.push_back(object[key].get<double>());
 }
 
+// A result is of the group it names; one without a group name (written by hand) is of the
+// study's own point by its speed and gap.
+bool belongs(const json& r, const std::string& group, const std::string& label, double speed, double gap) {
+  if (r.contains("group") && r["group"].is_string()) return r["group"].get<std::string>() == group;
+  return label.empty() && r.value("blade_speed_m_s", -1.0) == speed && r.value("layer_gap_m", -1.0) == gap;
+}
+
 }  // namespace
 
-json aggregate_spread(const SpreadConfig& cfg, const std::vector<json>& results) {
+json aggregate_spread(const SpreadConfig& study, const std::vector<json>& results) {
   json cases = json::array();
-  for (double u : cfg.blade_speeds)
-    for (double gap : cfg.layer_gaps) {
+  for (const SpreadPoint& point : study.points)
+  for (double u : study.blade_speeds)
+    for (double gap : study.layer_gaps) {
+      const SpreadConfig& cfg = point.config ? *point.config : study;
+      const std::string name = group_name(u, gap, point.label);
       std::vector<const json*> mine;
       json seeds = json::array(), missing = json::array(), walls = json::array();
       for (std::uint64_t s : cfg.seeds) {
         const json* found = nullptr;
         for (const json& r : results)
-          if (r.value("blade_speed_m_s", -1.0) == u && r.value("layer_gap_m", -1.0) == gap &&
-              r.value("seed", std::uint64_t{0}) == s && r.contains("bed"))
+          if (belongs(r, name, point.label, u, gap) && r.value("seed", std::uint64_t{0}) == s && r.contains("bed"))
             found = &r;
         if (found) {
           mine.push_back(found);
@@ -88,7 +97,11 @@ json aggregate_spread(const SpreadConfig& cfg, const std::vector<json>& results)
       for (int k = 0; k < cfg.analysis.sub_regions; ++k) centres.push_back(begin + (k + 0.5) * dx);
       const MeanStd before = mean_std(d_before), after = mean_std(d_after);
       json entry;
-      entry["name"] = group_name(u, gap);
+      entry["name"] = name;
+      entry["point"] = point.label;
+      entry["variant"] = point.variant;
+      entry["swept"] = swept_json(point);
+      entry["sweep_keys"] = point.keys;
       entry["blade_speed_m_s"] = u;
       entry["layer_gap_m"] = gap;
       entry["seeds"] = seeds;
@@ -117,7 +130,22 @@ json write_spread_summary(const SpreadConfig& cfg, const std::string& out_dir) {
   for (const SpreadCase& c : cfg.cases()) {
     const std::string dir = case_directory(out_dir, c);
     if (!case_finished(cfg, c, dir)) continue;
-    results.push_back(io::read_json_file((fs::path(dir) / "result.json").string()));
+    const std::string path = (fs::path(dir) / "result.json").string();
+    json r = io::read_json_file(path);
+    // A finished result copied in under another name (a study's case taken into a variant of
+    // the same config: the same case key) is renamed to the case it now is, on disk too.
+    const SpreadPoint& point = cfg.points.at(c.point);
+    if (r.value("case", std::string()) != c.name || r.value("group", std::string()) != c.group ||
+        r.value("point", std::string()) != point.label || !r.contains("swept")) {
+      r["case"] = c.name;
+      r["group"] = c.group;
+      r["point"] = point.label;
+      r["variant"] = point.variant;
+      r["swept"] = swept_json(point);
+      r["sweep_keys"] = point.keys;
+      io::write_json_file(path, r);
+    }
+    results.push_back(std::move(r));
   }
   json summary;
   summary["study"] = "spreading";

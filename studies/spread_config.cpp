@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "io/input_error.hpp"
+#include "studies/sweep_points.hpp"
 
 namespace pb::studies {
 
@@ -88,7 +89,7 @@ SpreadingGeometry read_geometry(const MapReader& root) {
     throw m.error("layer_gap", "no layer_gap here: the layer gap is swept (sweep.layer_gaps_m)",
                   describe_node(m.value("layer_gap")));
   m.allow_only({"length_x", "width_y", "height_z", "accumulation_length", "zone_gap", "deposition_length",
-                "blade_width", "reservoir_depth", "accumulation_start", "blade_start_clearance",
+                "blade_width", "reservoir", "reservoir_depth", "accumulation_start", "blade_start_clearance",
                 "fillet_radius", "blade_fillet_radius", "blade_clearance", "blade_overrun"});
   const Range pos = Range::positive(), nonneg = Range::non_negative();
   g.length_x = m.number_or("length_x", g.length_x, pos);
@@ -98,6 +99,8 @@ SpreadingGeometry read_geometry(const MapReader& root) {
   g.zone_gap = m.number_or("zone_gap", g.zone_gap, pos);
   g.deposition_length = m.number_or("deposition_length", g.deposition_length, pos);
   g.blade_width = m.number_or("blade_width", g.blade_width, pos);
+  g.reservoir = m.choice("reservoir", {"pocket", "heap"}, "pocket") == "heap" ? FeedstockReading::heap
+                                                                             : FeedstockReading::pocket;
   g.reservoir_depth = m.number_or("reservoir_depth", g.reservoir_depth, pos);
   g.accumulation_start = m.number_or("accumulation_start", g.accumulation_start, pos);
   g.blade_start_clearance = m.number_or("blade_start_clearance", g.blade_start_clearance, nonneg);
@@ -161,6 +164,12 @@ std::vector<std::uint64_t> read_seeds(const MapReader& sweep) {
   return seeds;
 }
 
+double mean_particle_volume(const std::vector<double>& diameters, const std::vector<double>& fractions) {
+  double v = 0.0;
+  for (std::size_t k = 0; k < diameters.size(); ++k) v += fractions[k] * std::numbers::pi / 6.0 * std::pow(diameters[k], 3);
+  return v;
+}
+
 void check_distinct(const MapReader& m, const std::string& key, const std::vector<double>& v) {
   for (std::size_t a = 0; a < v.size(); ++a)
     for (std::size_t b = a + 1; b < v.size(); ++b)
@@ -175,38 +184,55 @@ double SpreadConfig::mean_diameter() const {
   return m;
 }
 
-std::string group_name(double blade_speed, double layer_gap) {
-  return "speed" + significant(blade_speed * 1e3) + "mm_s-gap" + significant(layer_gap * 1e6) + "um";
+std::string group_name(double blade_speed, double layer_gap, const std::string& label) {
+  return (label.empty() ? "" : label + "-") + "speed" + significant(blade_speed * 1e3) + "mm_s-gap" +
+         significant(layer_gap * 1e6) + "um";
 }
 
-std::string case_name(double blade_speed, double layer_gap, std::uint64_t seed) {
-  return group_name(blade_speed, layer_gap) + "-seed" + std::to_string(seed);
+std::string case_name(double blade_speed, double layer_gap, std::uint64_t seed, const std::string& label) {
+  return group_name(blade_speed, layer_gap, label) + "-seed" + std::to_string(seed);
 }
 
 std::vector<SpreadCase> SpreadConfig::cases() const {
   std::vector<SpreadCase> out;
-  for (double u : blade_speeds)
-    for (double gap : layer_gaps)
-      for (std::uint64_t s : seeds) out.push_back({u, gap, s, case_name(u, gap, s), group_name(u, gap)});
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    const std::string& label = points[p].label;
+    for (double u : blade_speeds)
+      for (double gap : layer_gaps)
+        for (std::uint64_t s : seeds)
+          out.push_back({u, gap, s, case_name(u, gap, s, label), group_name(u, gap, label), p});
+  }
   return out;
 }
 
+const SpreadConfig& SpreadConfig::config_for(const SpreadCase& c) const {
+  if (c.point < points.size() && points[c.point].config) return *points[c.point].config;
+  return *this;
+}
+
 SpreadingGeometry SpreadConfig::geometry_for(const SpreadCase& c) const {
-  SpreadingGeometry g = geometry;
+  SpreadingGeometry g = config_for(c).geometry;
   g.layer_gap = c.layer_gap;
   return g;
 }
 
 std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::string& dir,
                                            std::vector<std::string>* warnings) {
+  if (dir.empty()) throw InputError(Location{"", "--calibration", 0}, "a calibration folder (powderbed calibrate --out)", "''");
   const std::string path = (std::filesystem::path(dir) / "summary.json").string();
+  if (!std::filesystem::is_regular_file(path))
+    throw InputError(Location{path, "--calibration", 0}, "the summary.json of a calibration folder",
+                     std::filesystem::is_directory(path) ? "a folder" : "no such file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(Location{path, "--calibration", 0}, "cannot open the calibration summary");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(Location{path, "", 0}, std::string("not valid JSON: ") + e.what());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(Location{path, "--calibration", 0}, "a calibration summary in JSON",
+                     "text that is not JSON (at byte " + std::to_string(e.byte) + ")");
+  } catch (const std::exception& e) {
+    throw InputError(Location{path, "--calibration", 0}, "a readable calibration summary", "an unreadable file");
   }
   if (!j.is_object() || !j.contains("parameters") || !j["parameters"].is_object())
     throw InputError(Location{path, "parameters", 0},
@@ -235,7 +261,7 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
       if (!v.is_number())
         throw InputError(Location{path, group + "." + key, 0}, "a number or {\"value\": number}", value.dump());
       const std::string assignment = "materials.powder." + key + "=" + io::format_number(v.get<double>());
-      doc.overridden_keys.push_back(io::apply_override(doc.root, assignment, path));
+      doc.overrides.push_back({io::apply_override(doc.root, assignment, path), path});
       keys.push_back(key);
     }
   };
@@ -266,6 +292,8 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
     copy.remove("sweep");
     copy.remove("description");
     c.case_yaml = io::to_yaml_text(copy);
+    for (const char* spread_only : {"analysis", "relax", "crush"}) copy.remove(spread_only);
+    c.fill_yaml = io::to_yaml_text(copy);
   }
   if (root.has("description")) c.description = root.string("description");
 
@@ -331,10 +359,25 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   // Fill.
   {
     const MapReader f = root.map("fill");
-    f.allow_only({"particles", "cloud_packing", "remove_spill", "rest_energy_per_particle", "rest_window_s",
-                  "max_time_s"});
+    f.allow_only({"particles", "height_m", "settled_packing", "cloud_packing", "remove_spill",
+                  "rest_energy_per_particle", "rest_window_s", "max_time_s"});
     c.remove_spill = f.boolean_or("remove_spill", true);
-    c.particles = static_cast<std::size_t>(f.integer("particles", 1, 10000000));
+    if (f.has("particles") == f.has("height_m"))
+      throw f.error(f.has("particles") ? "height_m" : "particles", "exactly one of particles, height_m",
+                    f.has("particles") ? "both" : "nothing");
+    if (f.has("particles")) {
+      c.particles = static_cast<std::size_t>(f.integer("particles", 1, 10000000));
+    } else {
+      // As many particles as fill the reservoir's footprint to this height at the packing
+      // a settled bed of the powder reaches (0.56 for the paper's powder in its pocket).
+      c.fill_height = f.number("height_m", Range::positive());
+      c.settled_packing = f.number_or("settled_packing", c.settled_packing, Range::open_closed(0.0, 0.74));
+      const double count = c.fill_height * c.geometry.accumulation_length * c.geometry.width_y *
+                           c.settled_packing / mean_particle_volume(c.diameters, c.number_fractions);
+      if (!(count >= 1.0 && count <= 1e7))
+        throw f.error("height_m", "a height holding 1 to 10 million particles", io::format_number(c.fill_height));
+      c.particles = static_cast<std::size_t>(std::llround(count));
+    }
     c.cloud_packing = f.number_or("cloud_packing", 0.30, Range::open_closed(0.0, 0.35));
     RestCriterion defaults;
     defaults.max_time = 0.05;
@@ -348,16 +391,16 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
                     io::format_number(r.max_time));
     c.fill_rest = r;
     // The cloud must fit under the domain's top.
-    double mean_volume = 0.0;
-    for (std::size_t k = 0; k < c.diameters.size(); ++k)
-      mean_volume += c.number_fractions[k] * std::numbers::pi / 6.0 * std::pow(c.diameters[k], 3);
+    const double mean_volume = mean_particle_volume(c.diameters, c.number_fractions);
     const double area = c.geometry.accumulation_length * c.geometry.width_y;
     const double height = static_cast<double>(c.particles) * mean_volume / (c.cloud_packing * area);
-    if (height > c.geometry.height_z - d_max)
+    const double floor = c.geometry.reservoir == FeedstockReading::heap ? c.geometry.reservoir_depth : 0.0;
+    if (floor + height > c.geometry.height_z - d_max)
       throw f.error(
-          "particles",
+          f.has("particles") ? "particles" : "height_m",
           "a cloud (" + io::format_number(height) + " m high at cloud_packing " +
-              io::format_number(c.cloud_packing) + ") below the domain top height_z - largest diameter = " +
+              io::format_number(c.cloud_packing) + " from z = " + io::format_number(floor) +
+              ") below the domain top height_z - largest diameter = " +
               io::format_number(c.geometry.height_z - d_max) + " m: fewer particles or a denser cloud",
           std::to_string(c.particles));
   }
@@ -402,12 +445,16 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
 
   // Sweep.
   const MapReader sweep = root.map("sweep");
-  sweep.allow_only({"blade_speeds_m_s", "layer_gaps_m", "seeds", "first_seed"});
+  sweep.allow_only({"blade_speeds_m_s", "layer_gaps_m", "seeds", "first_seed", "keys", "variants"});
   c.blade_speeds = sweep.numbers("blade_speeds_m_s", Range::positive());
   c.layer_gaps = sweep.numbers("layer_gaps_m", Range::positive());
   check_distinct(sweep, "blade_speeds_m_s", c.blade_speeds);
   check_distinct(sweep, "layer_gaps_m", c.layer_gaps);
   c.seeds = read_seeds(sweep);
+  const std::size_t cases_per_point = c.blade_speeds.size() * c.layer_gaps.size() * c.seeds.size();
+  if (cases_per_point > max_spread_cases)
+    throw sweep.error("seeds", "a sweep of at most " + std::to_string(max_spread_cases) + " cases",
+                      std::to_string(cases_per_point) + " cases (speeds x gaps x seeds)");
 
   // Every case's geometry must be buildable.
   for (double gap : c.layer_gaps) {
@@ -425,6 +472,8 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
                          " m (twice the largest diameter + skin)",
                      io::format_number(c.geometry.width_y));
   }
+  // The other swept keys: each point is this study with its settings, read by this schema.
+  c.points = read_sweep_points(doc, sweep, cases_per_point);
   return c;
 }
 

@@ -1,7 +1,10 @@
 #pragma once
 // The spreading study's config file (YAML, SI units; schema in data/paper/spreading.yaml) and
-// the list of cases it defines: every (blade speed, layer gap, seed) is one case, one simulation.
+// the list of cases it defines. The sweep has points (the study file itself, or its named
+// variants and every combination of the values of sweep.keys), and every (point, blade speed,
+// layer gap, seed) is one case, one simulation.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -41,12 +44,31 @@ struct CrushSettings {
   std::size_t max_particles = 100;
 };
 
+// One swept setting: a dotted key of the study file and the value it takes (YAML scalar text).
+struct SweptSetting {
+  std::string key;
+  std::string value;
+};
+
+struct SpreadConfig;
+
+// A point of the sweep besides speed, gap and seed: a variant (sweep.variants) and/or one value
+// of every key of sweep.keys. The study file alone is the one point with no label.
+struct SpreadPoint {
+  std::string label;    // names its cases ("" for the study file itself)
+  std::string variant;  // the variant's name, or ""
+  std::vector<SweptSetting> settings;           // the variant's settings, then the keys' values
+  std::vector<std::string> keys;                // the keys of sweep.keys among them
+  std::shared_ptr<const SpreadConfig> config;  // the study with the settings applied (null: the study)
+};
+
 struct SpreadCase {
   double blade_speed = 0.0;  // m/s
   double layer_gap = 0.0;    // m
   std::uint64_t seed = 0;
   std::string name;   // directory name under DIR/cases
-  std::string group;  // the (speed, gap) point it belongs to
+  std::string group;  // the (point, speed, gap) it belongs to
+  std::size_t point = 0;  // index into SpreadConfig::points
 };
 
 struct SpreadConfig {
@@ -57,6 +79,8 @@ struct SpreadConfig {
   std::string resolved_yaml;                  // the config after --set and --calibration (rerun it)
   std::string case_yaml;                      // resolved_yaml without `sweep` and `description`: what a
                                               // case's result depends on besides (speed, gap, seed)
+  std::string fill_yaml;                      // case_yaml without what only the spread reads (analysis,
+                                              // relax, crush): what the fill depends on besides (gap, seed)
   std::string description;
 
   Material powder;
@@ -71,7 +95,9 @@ struct SpreadConfig {
   double max_overlap_fraction = 0.3;
   CrushSettings crush;
 
-  std::size_t particles = 4500;
+  std::size_t particles = 4500;   // fill.particles, or from fill.height_m
+  double fill_height = 0.0;       // m, fill.height_m (0: the count was given)
+  double settled_packing = 0.56;  // solid fraction assumed to turn fill.height_m into a count
   double cloud_packing = 0.30;
   bool remove_spill = true;  // after the fill: delete the particles outside the reservoir's x range
   RestCriterion fill_rest;
@@ -82,15 +108,19 @@ struct SpreadConfig {
   std::vector<double> blade_speeds;  // m/s
   std::vector<double> layer_gaps;    // m
   std::vector<std::uint64_t> seeds;
+  std::vector<SpreadPoint> points;  // at least one
 
   double mean_diameter() const;           // number mean of the distribution
-  std::vector<SpreadCase> cases() const;  // speeds x gaps x seeds, in that nesting order
+  std::vector<SpreadCase> cases() const;  // points x speeds x gaps x seeds, in that nesting order
+  // The config a case runs with: its point's (the study's own for the unlabelled point).
+  const SpreadConfig& config_for(const SpreadCase& c) const;
   SpreadingGeometry geometry_for(const SpreadCase& c) const;
 };
 
-// "speed20mm_s-gap100um-seed1" (mm/s and um, up to 4 significant digits).
-std::string case_name(double blade_speed, double layer_gap, std::uint64_t seed);
-std::string group_name(double blade_speed, double layer_gap);
+// "speed20mm_s-gap100um-seed1" (mm/s and um, up to 4 significant digits), after the point's
+// label if it has one ("heaped-speed20mm_s-gap100um-seed1").
+std::string case_name(double blade_speed, double layer_gap, std::uint64_t seed, const std::string& label = "");
+std::string group_name(double blade_speed, double layer_gap, const std::string& label = "");
 
 // Reads the file, applies --set overrides, then the calibration (if calibration_dir is not empty:
 // its summary.json's `parameters` object, keys = material parameter names, set on

@@ -293,6 +293,21 @@ json sample_json(const PowderSample& s) {
   return {{"particles", s.particles}, {"mass_kg", s.mass}, {"mean_diameter_m", s.mean_diameter}};
 }
 
+}  // namespace
+
+json swept_json(const SpreadPoint& p) {
+  json out = json::object();
+  for (const SweptSetting& s : p.settings) {
+    char* end = nullptr;
+    const double x = std::strtod(s.value.c_str(), &end);
+    const bool number = !s.value.empty() && end == s.value.c_str() + s.value.size();
+    out[s.key] = s.value == "~" ? json(nullptr) : number ? json(x) : json(s.value);
+  }
+  return out;
+}
+
+namespace {
+
 json number_or_null(bool valid, double value) { return valid ? json(value) : json(nullptr); }
 
 // The heap samples as parallel arrays: both angles (null where the sample failed a check), the
@@ -364,15 +379,15 @@ json heap_json(const json& series, const SteadyHeap& steady, const SpreadAnalysi
 
 // ---------------------------------------------------------------- cases
 
-json case_key(const SpreadConfig& config, const SpreadCase& c) {
-  return {{"config", config.case_yaml},
+json case_key(const SpreadConfig& study, const SpreadCase& c) {
+  return {{"config", study.config_for(c).case_yaml},
           {"blade_speed_m_s", c.blade_speed},
           {"layer_gap_m", c.layer_gap},
           {"seed", c.seed}};
 }
 
-json fill_key(const SpreadConfig& config, const SpreadCase& c) {
-  return {{"config", config.case_yaml}, {"layer_gap_m", c.layer_gap}, {"seed", c.seed}};
+json fill_key(const SpreadConfig& study, const SpreadCase& c) {
+  return {{"config", study.config_for(c).fill_yaml}, {"layer_gap_m", c.layer_gap}, {"seed", c.seed}};
 }
 
 std::string shared_fill_path(const std::string& fill_dir, const SpreadConfig& config, const SpreadCase& c) {
@@ -406,9 +421,10 @@ bool case_finished(const SpreadConfig& config, const SpreadCase& c, const std::s
   return true;
 }
 
-json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::string& case_dir,
+json run_spread_case(const SpreadConfig& study, const SpreadCase& c, const std::string& case_dir,
                      const CaseRunOptions& o) {
   const auto case_start = Clock::now();
+  const SpreadConfig& cfg = study.config_for(c);
   if (o.threads > 0) omp_set_num_threads(o.threads);
   const SpreadingGeometry g = cfg.geometry_for(c);
   validate_geometry(g);
@@ -429,8 +445,8 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     // ---- fill, or the filled bed of an earlier, interrupted run of this case, or the one a case
     //      at another blade speed left in the shared fill folder
     const std::string checkpoint = (fs::path(case_dir) / "checkpoint.h5").string();
-    const std::string key = fill_key(cfg, c).dump();
-    const std::string shared = o.fill_dir.empty() ? std::string() : shared_fill_path(o.fill_dir, cfg, c);
+    const std::string key = fill_key(study, c).dump();
+    const std::string shared = o.fill_dir.empty() ? std::string() : shared_fill_path(o.fill_dir, study, c);
     FillRecord filled_record;
     json fill_reused_from = nullptr;
     if (read_fill_checkpoint(checkpoint, key, sim, filled_record, snaps)) {
@@ -458,6 +474,8 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     fill_stats.settled = filled_record.settled;
     const Arrays filled = arrays_of(sim);
     const PowderSample feedstock = analyze_powder(filled.radius, filled.mass);
+    // The settled feedstock's level, read in columns two largest diameters wide.
+    const double level_column = 2.0 * *std::max_element(cfg.diameters.begin(), cfg.diameters.end());
     // The reservoir: what lies below the blade's path over the accumulation zone.
     const ReservoirRegion reservoir{layout.accumulation_begin, layout.accumulation_end, layout.blade_bottom};
     const PowderSample pocket_before =
@@ -578,7 +596,11 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     result["blade_speed_m_s"] = c.blade_speed;
     result["layer_gap_m"] = c.layer_gap;
     result["seed"] = c.seed;
-    result["case_key"] = case_key(cfg, c);
+    result["case_key"] = case_key(study, c);
+    result["point"] = study.points.at(c.point).label;
+    result["variant"] = study.points.at(c.point).variant;
+    result["swept"] = swept_json(study.points.at(c.point));
+    result["sweep_keys"] = study.points.at(c.point).keys;
     result["powderbed_version"] = version();
     result["git_revision"] = git_revision();
     result["config_file"] = cfg.file;
@@ -591,6 +613,8 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
     result["layout"] = {{"accumulation_x_m", {layout.accumulation_begin, layout.accumulation_end}},
                         {"deposition_x_m", {layout.deposition_begin, layout.deposition_end}},
                         {"table_height_m", layout.table_height},
+                        {"feedstock", cfg.geometry.reservoir == FeedstockReading::heap ? "heap" : "pocket"},
+                        {"feed_floor_m", layout.feed_floor},
                         {"blade_bottom_m", layout.blade_bottom},
                         {"build_plate_height_m", layout.build_plate_height},
                         {"blade_front_start_x_m", layout.blade_front_start},
@@ -648,6 +672,9 @@ json run_spread_case(const SpreadConfig& cfg, const SpreadCase& c, const std::st
         {"mass_fraction", feedstock.mass > 0.0 ? pocket_after.mass / feedstock.mass : 0.0},
         {"pocket_mass_fraction", pocket_before.mass > 0.0 ? pocket_after.mass / pocket_before.mass : 0.0},
         {"mean_diameter_before_m", feedstock.mean_diameter},
+        {"feedstock_level_m", surface_level(filled.position, filled.radius, layout.accumulation_begin,
+                                            layout.accumulation_end, level_column, layout.feed_floor)},
+        {"feed_floor_m", layout.feed_floor},
         {"mean_diameter_after_m", pocket_after.mean_diameter}};
     result["heap"] = heap_json(series, steady, cfg.analysis, cfg.mean_diameter(), heap_mass_accumulated);
     result["fill_reused_from"] = fill_reused_from;

@@ -31,10 +31,13 @@ struct CaseRunOptions {
   std::string fill_dir;
 };
 
-// What a case's result depends on: the config without the sweep, and (speed, gap, seed).
-nlohmann::json case_key(const SpreadConfig& config, const SpreadCase& c);
-// What a case's fill depends on: the config without the sweep, the layer gap and the seed.
-nlohmann::json fill_key(const SpreadConfig& config, const SpreadCase& c);
+// What a case's result depends on: its point's config without the sweep, and (speed, gap, seed).
+nlohmann::json case_key(const SpreadConfig& study, const SpreadCase& c);
+// What a case's fill depends on: its point's config without the sweep and the keys only the
+// spread reads (analysis, relax, crush), the layer gap and the seed.
+nlohmann::json fill_key(const SpreadConfig& study, const SpreadCase& c);
+// A point's swept settings as {key: value} (numbers as numbers, ~ as null).
+nlohmann::json swept_json(const SpreadPoint& p);
 // FILL_DIR/gap<gap>-seed<seed>-<hash of fill_key>.h5: the filled bed shared by the cases with
 // this fill key, a checkpoint like CASE/checkpoint.h5 (studies/spread_checkpoint.hpp).
 std::string shared_fill_path(const std::string& fill_dir, const SpreadConfig& config, const SpreadCase& c);

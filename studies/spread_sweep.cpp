@@ -47,12 +47,12 @@ std::vector<SpreadCase> schedule_order(const SpreadConfig& cfg) {
 
 std::vector<int> assign_ranks(const SpreadConfig& cfg, const std::vector<SpreadCase>& ordered, int ranks) {
   // Cost ~ fill + travel time of the blade; the fill is taken as a fixed 0.02 s.
-  const double travel = cfg.geometry.deposition_length + cfg.geometry.zone_gap +
-                        cfg.geometry.accumulation_length + cfg.geometry.blade_start_clearance +
-                        cfg.geometry.blade_overrun;
   std::vector<double> load(std::max(1, ranks), 0.0);
   std::vector<int> out;
   for (const SpreadCase& c : ordered) {
+    const SpreadingGeometry g = cfg.geometry_for(c);
+    const double travel = g.deposition_length + g.zone_gap + g.accumulation_length + g.blade_start_clearance +
+                          g.blade_overrun;
     const int r = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
     load[r] += 0.02 + travel / c.blade_speed;
     out.push_back(r);

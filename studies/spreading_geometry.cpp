@@ -95,10 +95,17 @@ SpreadingLayout build_spreading_layout(const SpreadingGeometry& g, int material)
   const double top = s.table_height;
   s.walls.push_back(plane("reservoir_floor", Vec3(0, 0, 0), Vec3::UnitZ(), material));
   s.walls.push_back(plane("rear_wall", Vec3(0, 0, 0), Vec3::UnitX(), material));
-  s.walls.push_back(block("rear_table", Vec3(-margin, y_lo, below),
-                          Vec3(s.accumulation_begin, y_hi, top), f, material));
-  s.walls.push_back(block("middle_table", Vec3(s.accumulation_end, y_lo, below),
-                          Vec3(s.deposition_begin, y_hi, top), f, material));
+  if (g.reservoir == FeedstockReading::heap) {
+    // One table from behind the parked blade to the deposition pocket: the feedstock lies on it.
+    s.feed_floor = top;
+    s.walls.push_back(block("feed_table", Vec3(-margin, y_lo, below), Vec3(s.deposition_begin, y_hi, top), f,
+                            material));
+  } else {
+    s.walls.push_back(block("rear_table", Vec3(-margin, y_lo, below),
+                            Vec3(s.accumulation_begin, y_hi, top), f, material));
+    s.walls.push_back(block("middle_table", Vec3(s.accumulation_end, y_lo, below),
+                            Vec3(s.deposition_begin, y_hi, top), f, material));
+  }
   // The build plate runs under both neighbouring tables so that its own edges stay hidden.
   s.walls.push_back(block("build_plate", Vec3(s.deposition_begin - margin, y_lo, below),
                           Vec3(s.deposition_end + margin, y_hi, s.build_plate_height), f, material));

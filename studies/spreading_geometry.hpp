@@ -12,6 +12,12 @@
 
 namespace pb::studies {
 
+// How the feedstock is held before the pass (the paper's Figure 1 is not in its text).
+enum class FeedstockReading {
+  pocket,  // in a pocket reservoir_depth below the tables, the blade passing over it
+  heap,    // heaped on a flat table in front of the parked blade (no pocket)
+};
+
 struct SpreadingGeometry {
   double length_x = 3250e-6;             // L_x
   double width_y = 175e-6;               // L_y (periodic)
@@ -22,7 +28,10 @@ struct SpreadingGeometry {
   double blade_width = 250e-6;           // W_blade
   double layer_gap = 100e-6;             // H_layer: blade lower edge to build plate
   // Our choices where Table 1 is silent:
-  double reservoir_depth = 250e-6;      // reservoir floor below the table surface
+  FeedstockReading reservoir = FeedstockReading::pocket;
+  // The pocket's floor below the table surface. With a heap the table is unbroken from behind
+  // the parked blade to the deposition pocket, and this is only the table's height above z = 0.
+  double reservoir_depth = 250e-6;
   double accumulation_start = 300e-6;   // x where the reservoir begins (blade parks before it)
   double blade_start_clearance = 25e-6; // gap between the parked blade and the reservoir edge
   double fillet_radius = 10e-6;         // rounded edges of the tables and the build plate
@@ -55,6 +64,7 @@ struct SpreadingLayout {
   std::vector<Wall> walls;
   std::size_t blade = 0;  // index of the blade in walls
   double table_height = 0.0;
+  double feed_floor = 0.0;  // z the feedstock rests on: the pocket's floor, or the table with a heap
   double build_plate_height = 0.0;
   double accumulation_begin = 0.0, accumulation_end = 0.0;
   double deposition_begin = 0.0, deposition_end = 0.0;

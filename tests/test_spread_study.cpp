@@ -17,6 +17,7 @@
 
 #include "support/checkpoint_label.hpp"
 #include "support/files.hpp"
+#include "support/spread_micro.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
@@ -32,36 +33,7 @@ using namespace pb::studies;
 
 namespace {
 
-// ~60 particles in a 150 um reservoir, a 150 um bed, the blade at 1 m/s: a few seconds.
-const char* const micro = R"(description: micro spreading case for the tests
-materials:
-  powder: {density: 9187, youngs_modulus: 0.2e9, poisson_ratio: 0.3, restitution: 0.7,
-           sliding_friction: 0.7, rolling_friction: 0.15, cohesion_energy_density: 9.0e4,
-           cohesion_model: sjkr}
-distribution: {diameters: [21.0e-6, 28.0e-6], number_fractions: [0.5, 0.5]}
-geometry:
-  length_x: 600.0e-6
-  width_y: 70.0e-6
-  height_z: 600.0e-6
-  accumulation_length: 150.0e-6
-  zone_gap: 60.0e-6
-  deposition_length: 150.0e-6
-  blade_width: 50.0e-6
-  reservoir_depth: 100.0e-6
-  accumulation_start: 80.0e-6
-  blade_start_clearance: 10.0e-6
-  blade_overrun: 60.0e-6
-  fillet_radius: 5.0e-6
-  blade_fillet_radius: 1.0e-6
-  blade_clearance: 28.0e-6
-timestep: 4.0e-8
-fill: {particles: 60, cloud_packing: 0.25, rest_energy_per_particle: 1.0e-14, rest_window_s: 2.0e-4,
-       max_time_s: 2.0e-3}
-relax: {rest_energy_per_particle: 1.0e-14, rest_window_s: 2.0e-4, max_time_s: 5.0e-4}
-analysis: {sub_regions: 15, heap_window_m: 200.0e-6, heap_sample_distance_m: 20.0e-6}
-output: {snapshot_interval_s: 1.0e-3}
-sweep: {blade_speeds_m_s: [1.0], layer_gaps_m: [80.0e-6], seeds: 1}
-)";
+const char* const micro = pbtest::micro_spread_study;
 
 fs::path temp_dir(const std::string& name) {
   const fs::path p =
@@ -253,6 +225,16 @@ TEST(SpreadConfig, CalibrationParametersSetThePowderAndTheWallsThatShareIt) {
         std::string(e.what()).find("summary.json: parameters.stickiness: expected a material parameter"),
         std::string::npos)
         << e.what();
+  }
+  // A value the schema refuses is blamed on the calibration's file, not on the study or --set.
+  write_text(dir / "summary.json", R"({"parameters": {"sliding_friction": -0.2}})");
+  try {
+    load_spread_config((dir / "micro.yaml").string(), {}, dir.string());
+    ADD_FAILURE() << "a negative friction was accepted";
+  } catch (const pb::io::InputError& e) {
+    EXPECT_EQ(e.file(), (dir / "summary.json").string()) << e.what();
+    EXPECT_EQ(e.key(), "materials.powder.sliding_friction");
+    EXPECT_EQ(std::string(e.what()).find("--set"), std::string::npos) << e.what();
   }
   write_text(dir / "summary.json", R"({"angle_deg": 30})");
   EXPECT_THROW(load_spread_config((dir / "micro.yaml").string(), {}, dir.string()), pb::io::InputError);

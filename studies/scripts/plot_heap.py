@@ -73,7 +73,7 @@ def draw(case_dir, frames):
     """The figure of up to `frames` snapshots of the spread stage; None when there is none."""
     with open(os.path.join(case_dir, "result.json")) as fh:
         result = json.load(fh)
-    heap, layout = result["heap"], result["layout"]
+    heap, layout = result["heap"], plot_spreading.layout_of(result)
     series = heap["series"]
     sizes = plot_spreading.sizes_um(result)
     width = plot_spreading.blade_width_um(result)

@@ -20,6 +20,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import spreading_table  # noqa: E402
+
 try:
     import h5py
 except ImportError:  # the state panels are skipped
@@ -49,7 +52,8 @@ def load(out_dir):
 
 
 def group_label(g):
-    return f"{g['blade_speed_m_s'] * 1e3:g} mm/s, gap {g['layer_gap_m'] * 1e6:g} µm"
+    point = spreading_table.point_label(g)
+    return (point + ": " if point else "") + f"{g['blade_speed_m_s'] * 1e3:g} mm/s, gap {g['layer_gap_m'] * 1e6:g} µm"
 
 
 def study_seeds(g):
@@ -113,7 +117,9 @@ def group_colors(groups):
 
 
 def results_of(group, results):
-    """The per-seed results of one (speed, gap) point."""
+    """The per-seed results of one group of the summary (a point, a speed and a gap)."""
+    if "name" in group:
+        return [r for r in results.values() if r.get("group") == group["name"]]
     return [r for r in results.values()
             if r["blade_speed_m_s"] == group["blade_speed_m_s"] and r["layer_gap_m"] == group["layer_gap_m"]]
 
@@ -297,15 +303,28 @@ def draw_reservoir(ax, groups, results=None):
            title="Reservoir after the pass (bar: mean; dots: the seeds, line: their min-max)")
 
 
+def layout_of(r):
+    """A result's `layout`, with `feed_floor_m` (the z the feedstock rests on) taken from its
+    config's geometry.reservoir when the result does not give it; None without a layout."""
+    layout = r.get("layout")
+    if not layout or "feed_floor_m" in layout:
+        return layout
+    heap = ((config_of(r).get("geometry") or {}).get("reservoir") or "pocket") == "heap"
+    return dict(layout, feed_floor_m=layout["table_height_m"] if heap else 0.0)
+
+
 def draw_tables(ax, layout):
-    """The solid outline (tables, reservoir floor, build plate) from a result's `layout`, in µm."""
+    """The solid outline (tables, reservoir floor, build plate) from a result's `layout`, in µm.
+    Feedstock heaped on the table (feed_floor_m at the table's height) has no pocket."""
     a0, a1 = (v * 1e6 for v in layout["accumulation_x_m"])
     d0, d1 = (v * 1e6 for v in layout["deposition_x_m"])
     top, plate = layout["table_height_m"] * 1e6, layout["build_plate_height_m"] * 1e6
+    floor = layout.get("feed_floor_m", 0.0) * 1e6
     lo, hi = a0 - 1e5, d1 + 1e5  # beyond any view (the axes' limits are fixed: it is clipped)
     xs = [lo, a0, a0, a1, a1, d0, d0, d1, d1, hi]
-    zs = [top, top, 0.0, 0.0, top, top, plate, plate, top, top]
-    ax.plot(xs, zs, color="0.3", lw=1.0, label="tables, reservoir floor, build plate")
+    zs = [top, top, floor, floor, top, top, plate, plate, top, top]
+    label = "table, build plate" if floor >= top else "tables, reservoir floor, build plate"
+    ax.plot(xs, zs, color="0.3", lw=1.0, label=label)
 
 
 def draw_state(fig, ax, h5_path, title, layout=None, sizes=None, blade=None):
@@ -395,7 +414,7 @@ def plot(out_dir, out_png):
             continue
         r = results.get(name, {})
         scatters.append(draw_state(fig, fig.add_subplot(rows, 1, 4 + k), path, f"{name}: final state",
-                                   r.get("layout"), sizes_um(summary), final_blade(r)))
+                                   layout_of(r), sizes_um(summary), final_blade(r)))
     if scatters and scatters[0].sizes_um is not None:
         scatters[0].axes.legend(handles=size_handles(scatters[0].sizes_um), loc="upper left", bbox_to_anchor=(1.01, 1),
                                 title="diameter", frameon=False)

@@ -43,27 +43,129 @@ def label_of(name):
     return LABELS.get(name, (name, 1.0))
 
 
+class InputError(Exception):
+    """A results file the report cannot use. str() is one line, `PATH: expected ..., got ...` or
+    `PATH: KEY: expected ..., got ...`, as the commands' bad-input errors (io/input_error.hpp);
+    report.py prints it after "powderbed: error: " and exits with 2 (bad input)."""
+
+    def __init__(self, path, expected, got, key=""):
+        text = f"{path}: " + (f"{key}: " if key else "") + f"expected {expected}, got {got}"
+        super().__init__(" ".join(text.splitlines()))
+
+
+def json_kind(v):
+    """What a JSON value is, for a message."""
+    if isinstance(v, dict):
+        return "a JSON object"
+    if isinstance(v, list):
+        return "a JSON list"
+    if isinstance(v, str):
+        return "a JSON string"
+    if isinstance(v, bool):
+        return f"{'true' if v else 'false'}"
+    if v is None:
+        return "null"
+    return f"the number {v!r}"
+
+
+def read_json_object(path, what):
+    """The JSON object in the file at path; InputError naming path when the file cannot be read or
+    is not one. `what` says what the file should hold, e.g. "the calibration's summary"."""
+    expected = f"{what} (a JSON object)"
+    if os.path.isdir(path):
+        raise InputError(path, expected, "a directory")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except UnicodeDecodeError:
+        raise InputError(path, expected, "a file that is not UTF-8 text") from None
+    except OSError as e:
+        raise InputError(path, expected, f"a file that cannot be read ({e.strerror or 'error ' + str(e.errno)})") from None
+    if not text.strip():
+        raise InputError(path, expected, "an empty file")
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise InputError(path, expected, f"text that is not JSON ({e.msg} at line {e.lineno}, column {e.colno})") from None
+    except (ValueError, RecursionError):
+        raise InputError(path, expected, "text that is not JSON (nested too deep, or a number out of range)") from None
+    if not isinstance(value, dict):
+        raise InputError(path, expected, json_kind(value))
+    return value
+
+
 def is_calibration_dir(d):
+    """True when d holds summary.json and evaluations/*.json, the summary one of a calibration; an
+    InputError when that summary.json is not a JSON object."""
     path = os.path.join(d, "summary.json")
     if not os.path.isfile(path) or not glob.glob(os.path.join(d, "evaluations", "*.json")):
         return False
-    with open(path) as fh:
-        summary = json.load(fh)
+    summary = read_json_object(path, "a calibration's summary")
     return "parameters" in summary and "targets" in summary
+
+
+def is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def require(path, record, key, expected, ok, where=""):
+    """InputError at path, naming where + key, unless record[key] is there and ok(value)."""
+    if key not in record:
+        raise InputError(path, expected, "nothing", where + key)
+    if not ok(record[key]):
+        raise InputError(path, expected, json_kind(record[key]), where + key)
+    return record[key]
+
+
+def check_summary(path, summary):
+    """InputError naming the key when the summary lacks what the report reads (as calibrate writes
+    it: calibration/calibrate_report.cpp)."""
+    is_object = lambda v: isinstance(v, dict)  # noqa: E731
+    require(path, summary, "parameters", "a JSON object of the fitted parameters", is_object)
+    for name, p in summary["parameters"].items():
+        require(path, summary["parameters"], name, "a JSON object of the parameter's value and bounds", is_object,
+                "parameters.")
+        for key in ("value", "lower", "upper"):
+            require(path, p, key, "a number", is_number, f"parameters.{name}.")
+    require(path, summary, "targets", "a JSON object of the target angles", is_object)
+    require(path, summary, "predicted", "a JSON object of the predicted angles", is_object)
+    for a in ANGLES:
+        t = require(path, summary["targets"], a, "a JSON object", is_object, "targets.")
+        require(path, t, "angle_deg", "a target angle in degrees (a number > 0)", lambda v: is_number(v) and v > 0,
+                f"targets.{a}.")
+        require(path, t, "uncertainty_deg", "a number", is_number, f"targets.{a}.")
+        require(path, summary["predicted"], a, "a JSON object", is_object, "predicted.")
+    require(path, summary, "strategy", "the search strategy (a string)", lambda v: isinstance(v, str))
+    require(path, summary, "seeds", "a JSON list of seeds", lambda v: isinstance(v, list))
+    for key in ("evaluations", "evaluations_computed", "evaluations_reused"):
+        require(path, summary, key, "a count (a number)", is_number)
+
+
+def check_evaluation(path, e):
+    """InputError naming the key when an evaluation of this calibration lacks what the report reads
+    (as calibrate writes it: calibration/calibrate_store.cpp)."""
+    require(path, e, "index", "the evaluation's number (an integer)",
+            lambda v: isinstance(v, int) and not isinstance(v, bool))
+    names = require(path, e, "parameter_names", "a JSON list of the parameters' names", lambda v: isinstance(v, list))
+    require(path, e, "parameters", f"a JSON list of {len(names)} numbers",
+            lambda v: isinstance(v, list) and len(v) == len(names) and all(is_number(x) for x in v))
 
 
 def load(d):
     """The summary and this calibration's evaluations in file order (evaluations of another
     experiment config or other seeds, left in the folder by an earlier run, are left out, as the
-    search itself leaves them out)."""
-    with open(os.path.join(d, "summary.json")) as fh:
-        summary = json.load(fh)
+    search itself leaves them out). Every file is read and checked first: an InputError names the
+    first one that is not what `powderbed calibrate` writes."""
+    summary_path = os.path.join(d, "summary.json")
+    summary = read_json_object(summary_path, "a calibration's summary")
+    files = [(path, read_json_object(path, "an evaluation of the calibration"))
+             for path in sorted(glob.glob(os.path.join(d, "evaluations", "*.json")))]
     evals = []
-    for path in sorted(glob.glob(os.path.join(d, "evaluations", "*.json"))):
-        with open(path) as fh:
-            e = json.load(fh)
+    for path, e in files:
         if e.get("experiment_hash") == summary.get("experiment_hash") and e.get("seeds") == summary.get("seeds"):
+            check_evaluation(path, e)
             evals.append(e)
+    check_summary(summary_path, summary)
     evals.sort(key=lambda e: e["index"])
     return summary, evals
 
@@ -695,9 +797,10 @@ def tables(summary, evals):
              ["objective", "wall (s)"], rows)]
 
 
-def section(d, out_dir, prefix):
-    """Draws the figures into out_dir; returns the section for report_html.page."""
-    summary, evals = load(d)
+def section(d, out_dir, prefix, loaded=None):
+    """Draws the figures into out_dir; returns the section for report_html.page. `loaded`: what
+    load(d) returned, when the caller has read (and so checked) the files already."""
+    summary, evals = loaded if loaded is not None else load(d)
     figures, notes = [], []
     n_free = len(evals[0]["parameter_names"]) if evals else 0
     surf = f"{prefix}surfaces.png"

@@ -4,7 +4,6 @@
 angle over time (Fig. 5) with snapshots of the heap and its five-point fit, and the tables.
 The drawing is plot_spreading's, plot_heap's and spreading_table's.
 """
-import json
 import os
 import statistics
 
@@ -16,14 +15,39 @@ import matplotlib.pyplot as plt  # noqa: E402
 import plot_heap  # noqa: E402
 import plot_spreading  # noqa: E402
 import spreading_table  # noqa: E402
+from report_calibration import InputError, json_kind, read_json_object  # noqa: E402
 
 
 def is_spreading_dir(d):
+    """True when d holds summary.json and cases/, the summary one of a spreading study; an
+    InputError when that summary.json is not a JSON object."""
     path = os.path.join(d, "summary.json")
     if not os.path.isfile(path) or not os.path.isdir(os.path.join(d, "cases")):
         return False
-    with open(path) as fh:
-        return json.load(fh).get("study") == "spreading"
+    return read_json_object(path, "a spreading study's summary").get("study") == "spreading"
+
+
+def load(d):
+    """(summary, {case name: result}) as plot_spreading.load reads them, every file read and checked
+    first: an InputError names the first one that is not what `powderbed spread` writes."""
+    path = os.path.join(d, "summary.json")
+    summary = read_json_object(path, "a spreading study's summary")
+    cases_dir = os.path.join(d, "cases")
+    for name in sorted(os.listdir(cases_dir)) if os.path.isdir(cases_dir) else []:
+        result = os.path.join(cases_dir, name, "result.json")
+        if os.path.lexists(result):
+            read_json_object(result, "a case's result")
+    groups = summary.get("cases")
+    if not isinstance(groups, list):
+        raise InputError(path, "a JSON list of the study's points", json_kind(groups) if "cases" in summary else "nothing",
+                         "cases")
+    for k, g in enumerate(groups):
+        if not isinstance(g, dict):
+            raise InputError(path, "a JSON object", json_kind(g), f"cases[{k}]")
+        for key in ("name", "blade_speed_m_s", "layer_gap_m", "seeds"):
+            if key not in g:
+                raise InputError(path, "a value", "nothing", f"cases[{k}].{key}")
+    return plot_spreading.load(d)
 
 
 def first_case_dir(d, group):
@@ -66,7 +90,7 @@ def draw_side_views(d, summary, groups, results, out_png):
             r = results.get(name, {})
             scatters.append(plot_spreading.draw_state(
                 fig, ax, os.path.join(case, "result.h5"), f"{name}: final state (reservoir left, deposited bed right)",
-                r.get("layout"), sizes, plot_spreading.final_blade(r)))
+                plot_spreading.layout_of(r), sizes, plot_spreading.final_blade(r)))
         # One scale for all cases, so that the beds can be compared by eye.
         lims = [(ax.get_xlim(), ax.get_ylim()) for ax in axes[:, 0]]
         for ax in axes[:, 0]:
@@ -108,17 +132,20 @@ def tables(summary, rows):
                  f(c["pocket_frac"] and c["pocket_frac"] * 100), f"{c['d_before']:.2f}", f"{c['d_after']:.2f}", f(c["d_bed"], "%.2f"),
                  f"{c['t_start']:.0f} / {c['t_end']:.0f}", f"{c['rho_start']:.2f} / {c['rho_mid']:.2f} / {c['rho_end']:.2f}",
                  str(c["bed_particles"]), str(c["crushed"]), f"{c['wall'] / 60:.1f}"] for c in rows]
-    seeds = {(g["blade_speed_m_s"], g["layer_gap_m"]): plot_spreading.study_seeds(g) for g in summary["cases"]}
+    seeds = {(g.get("point", ""), g["blade_speed_m_s"], g["layer_gap_m"]): plot_spreading.study_seeds(g)
+             for g in summary["cases"]}
+    swept = any(c["point"] for c in rows)
     per_point = []
-    for (u, gap), cs in spreading_table.group_cases(rows).items():
-        n = seeds.get((u, gap), len(cs))
+    for (point, u, gap), cs in spreading_table.group_cases(rows).items():
+        n = seeds.get((point, u, gap), len(cs))
         ms = lambda key, scale=1.0: spreading_table.mean_std_text(cs, key, scale, n)  # noqa: E731
-        per_point.append([f"{u * 1e3:g}", f"{gap * 1e6:g}", f"{len(cs)} of {n}", ms("angle"), ms("chord"),
+        per_point.append(([cs[0]["point_label"] or "the study file"] if swept else []) +
+                         [f"{u * 1e3:g}", f"{gap * 1e6:g}", f"{len(cs)} of {n}", ms("angle"), ms("chord"),
                           ms("res_frac", 100), ms("d_before"), ms("d_after"), ms("d_bed"),
                           f"{ms('t_start')} / {ms('t_end')}"])
-    return [("Per (speed, gap): mean ± sample std over the seeds (n/a: one value, no spread; \"k of n seeds\": "
+    return [("Per point of the sweep: mean ± sample std over the seeds (n/a: one value, no spread; \"k of n seeds\": "
              "only k of the finished seeds have a value)",
-             ["speed (mm/s)", "gap (µm)", "seeds finished", "steady heap angle, fit (deg)", "steady chord angle (deg)",
+             (["point"] if swept else []) + ["speed (mm/s)", "gap (µm)", "seeds finished", "steady heap angle, fit (deg)", "steady chord angle (deg)",
               "reservoir mass left (% of feedstock)",
               "mean D before (µm)", "reservoir mean D after (µm)", "bed mean D (µm)",
               "bed thickness first / last 3 sub-regions (µm)"],
@@ -182,8 +209,10 @@ def verdict(summary, results):
     return lines
 
 
-def section(d, out_dir, prefix):
-    summary, results = plot_spreading.load(d)
+def section(d, out_dir, prefix, loaded=None):
+    """Draws the figures into out_dir; returns the section for report_html.page. `loaded`: what
+    load(d) returned, when the caller has read (and so checked) the files already."""
+    summary, results = loaded if loaded is not None else load(d)
     groups = summary["cases"]
     figures = []
     prof = f"{prefix}profiles.png"

@@ -4,7 +4,7 @@ works while a study is still running or when only some seeds are in. Per case: t
 angle (five-point fit and chord; n/a without a plateau), the reservoir's mass fraction and mean
 diameter before/after, the bed's thickness, density and mean diameter at its start and end, the
 slope of the mean diameter along the bed, wall time.
-Then per (speed, gap): means and standard deviations over the seeds found.
+Then per point (variant and swept keys, speed, gap): means and standard deviations over the seeds found.
 
     python3 studies/scripts/spreading_table.py DIR
 
@@ -41,6 +41,7 @@ def case_row(r):
     x_mm = [v * 1e3 for v in bed["x_centre_m"]]
     return {
         "case": r["case"], "speed": r["blade_speed_m_s"], "gap": r["layer_gap_m"], "seed": r["seed"],
+        "point": r.get("point", ""), "point_label": point_label(r),
         "angle": heap.get("steady_angle_deg"), "chord": heap.get("steady_chord_angle_deg"),
         "res_frac": res["mass_fraction"], "pocket_frac": res.get("pocket_mass_fraction"),
         "d_before": res["mean_diameter_before_m"] * 1e6, "d_after": res["mean_diameter_after_m"] * 1e6,
@@ -50,6 +51,27 @@ def case_row(r):
         "d_bed": bed_mean_diameter_um(bed),
         "crushed": r.get("crushed", {}).get("count", 0), "wall": r["wall_time_s"],
     }
+
+
+def setting_text(key, value):
+    """"blade_clearance 21 µm": a swept key's last name and its value (lengths of the geometry in µm)."""
+    name = key.split(".")[-1]
+    if value is None:
+        return f"{name} default"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if key.startswith("geometry.") or key.endswith("_m"):
+            return f"{name} {value * 1e6:g} µm"
+        return f"{name} {value:g}"
+    return f"{name} {value}"
+
+
+def point_label(record):
+    """The point of the sweep a result or a summary group belongs to: its variant's name and the
+    values of the swept keys ("" for the study file itself)."""
+    parts = [record["variant"]] if record.get("variant") else []
+    swept = record.get("swept") or {}
+    parts += [setting_text(k, swept.get(k)) for k in record.get("sweep_keys") or []]
+    return ", ".join(parts)
 
 
 def fmt(v, f="%.1f"):
@@ -77,10 +99,10 @@ def mean_std_text(cs, key, scale=1.0, seeds=None):
 
 
 def group_cases(rows):
-    """{(speed, gap): [rows]} in (speed, gap) order."""
+    """{(point, speed, gap): [rows]} in that order."""
     groups = {}
     for c in rows:
-        groups.setdefault((c["speed"], c["gap"]), []).append(c)
+        groups.setdefault((c["point"], c["speed"], c["gap"]), []).append(c)
     return dict(sorted(groups.items()))
 
 
@@ -96,13 +118,13 @@ def main(out_dir):
               f"| {c['rho_start']:.2f} / {c['rho_mid']:.2f} / {c['rho_end']:.2f} | {fmt(c['d_slope'], '%+.2f')} "
               f"| {c['bed_particles']} | {c['crushed']} | {c['wall']/60:.1f} |")
     print()
-    print("| speed (mm/s) | gap (µm) | seeds | steady heap angle (deg) | steady chord angle (deg) | reservoir mass left (%) "
+    print("| point | speed (mm/s) | gap (µm) | seeds | steady heap angle (deg) | steady chord angle (deg) | reservoir mass left (%) "
           "| reservoir D after (µm) | thickness first/last 3 (µm) | dD/dx (µm/mm) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for (u, g), cs in group_cases(rows).items():
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for (_, u, g), cs in group_cases(rows).items():
         def ms(key, scale=1.0):
             return mean_std_text(cs, key, scale)
-        print(f"| {u*1e3:.0f} | {g*1e6:.0f} | {len(cs)} | {ms('angle')} | {ms('chord')} | {ms('res_frac', 100)} | {ms('d_after')} "
+        print(f"| {cs[0]['point_label'] or 'the study file'} | {u*1e3:g} | {g*1e6:g} | {len(cs)} | {ms('angle')} | {ms('chord')} | {ms('res_frac', 100)} | {ms('d_after')} "
               f"| {ms('t_start')} / {ms('t_end')} | {ms('d_slope')} |")
 
 
