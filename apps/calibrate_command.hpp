@@ -12,6 +12,9 @@ struct CalibrateOptions {
   std::vector<std::string> overrides;
   int threads = 0, parallel = 0;
   bool quiet = false;  // no line per evaluation
+  // Accepted like every long command's (a pipeline passes its own on): calibrate's progress is one
+  // line per finished evaluation and its virtual experiments print none, so nothing it prints is timed.
+  double progress_interval = 10.0;
 };
 
 // Loads and checks the config (InputError), runs the search, writes OUT/summary.json, prints the table.

@@ -34,9 +34,11 @@ inline CLI::Validator non_negative_number() {
 }
 
 // A whole number in [lo, hi], checked on the text before CLI11 converts it: an unsigned option
-// would otherwise take "-5" as 2^64 - 5.
-inline CLI::Validator count_in(long long lo, long long hi) {
-  const std::string description = "a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
+// would otherwise take "-5" as 2^64 - 5. `why` (optional) says in the message where the bounds
+// come from.
+inline CLI::Validator count_in(long long lo, long long hi, const std::string& why = "") {
+  const std::string range = "a whole number from " + std::to_string(lo) + " to " + std::to_string(hi);
+  const std::string description = why.empty() ? range : range + " (" + why + ")";
   return CLI::Validator(
       [lo, hi, description](std::string& text) -> std::string {
         long long x = 0;
@@ -50,7 +52,7 @@ inline CLI::Validator count_in(long long lo, long long hi) {
           return "expected " + description + ", got '" + text + "'";
         return "";
       },
-      description);
+      range);
 }
 
 }  // namespace pb::app

@@ -9,22 +9,32 @@
 // and after (on a shared VM the cores, and their distance, can differ; bench_cpus.hpp).
 // Each run ends with a fingerprint of the final state: equal fingerprints mean bit-identical
 // trajectories (across thread counts, or before and after a change to the engine).
+// The results go to --json FILE, or with --out DIR to DIR/bench.json beside DIR/log.txt.
 #include <omp.h>
 #include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <numbers>
+#include <optional>
+#include <type_traits>
 #include <nlohmann/json.hpp>
 
 #include "apps/bench_cpus.hpp"
 #include "apps/cli_checks.hpp"
+#include "apps/cli_options.hpp"
+#include "apps/command_log.hpp"
 #include "apps/commands.hpp"
 #include "core/fnv1a.hpp"
 #include "core/simulation.hpp"
+#include "io/input_error.hpp"
+#include "io/job_size.hpp"
 #include "io/version.hpp"
 #include "studies/bed_fill.hpp"
 #include "studies/spreading_geometry.hpp"
@@ -44,6 +54,7 @@ struct BenchOptions {
   std::uint64_t seed = 1;
   int replicas = 1;
   std::string json_path = "results/bench.json";
+  std::string out;  // --out DIR: DIR/bench.json and DIR/log.txt instead of json_path
   std::string cache_dir;
   bool per_cpu = false;
 };
@@ -55,10 +66,24 @@ struct SavedState {
 
 // FNV-1a of the geometry's values and the powder's material: a settled bed cached for another
 // geometry (e.g. before a default dimension changed) must not be reused, it would overlap the walls.
+// The doubles are hashed as bytes around `reservoir`, an enum whose padding holds whatever the stack
+// held (hashed, it gave the same bed another cache name in every run); the reading is mixed in only
+// when it is not the pocket, so that a pocket bed keeps the name it had before the enum existed, and
+// bench/liggghts/geometry.py (which hashes the doubles) computes the same name.
 std::string bed_fingerprint(const studies::SpreadingGeometry& g, const Material& m) {
-  static_assert(sizeof(studies::SpreadingGeometry) % sizeof(double) == 0, "only doubles");
+  using Geometry = studies::SpreadingGeometry;
+  static_assert(std::is_standard_layout_v<Geometry>);
+  constexpr std::size_t enum_at = offsetof(Geometry, reservoir), after = offsetof(Geometry, reservoir_depth);
+  static_assert(enum_at % sizeof(double) == 0 && after == enum_at + sizeof(double) &&
+                    (sizeof(Geometry) - after) % sizeof(double) == 0,
+                "doubles only, but for the reservoir reading");
   Fnv1a h;
-  h.add(&g, sizeof g);
+  h.add(&g, enum_at);
+  h.add(reinterpret_cast<const unsigned char*>(&g) + after, sizeof(Geometry) - after);
+  if (g.reservoir != studies::FeedstockReading::pocket) {
+    const int reading = static_cast<int>(g.reservoir);
+    h.add(&reading, sizeof reading);
+  }
   for (double v : {m.density, m.youngs_modulus, m.poisson_ratio, m.restitution, m.sliding_friction,
                    m.rolling_friction, m.cohesion_energy_density})
     h.add(&v, sizeof v);
@@ -71,11 +96,28 @@ std::string cache_file(const BenchOptions& o) {
          "-dt" + std::to_string(static_cast<long>(std::lround(o.timestep * 1e12))) + "ps-" + hash + ".bin";
 }
 
-bool load_state(const std::string& path, SavedState& s) {
+// Bytes of a cached bed of n particles: the count, three Vec3 and a diameter per particle.
+constexpr std::uintmax_t state_bytes(std::uint64_t n) { return sizeof n + n * (3 * sizeof(Vec3) + sizeof(double)); }
+
+// The particle count of the cached bed at `path`; none when there is no file, or one that is cut
+// short or not a cached bed at all (the bed is then settled afresh and the file replaced).
+std::optional<std::uint64_t> cached_count(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return std::nullopt;
+  const std::uintmax_t size = fs::file_size(path, ec);
   std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
   std::uint64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (ec || !in.read(reinterpret_cast<char*>(&n), sizeof n)) return std::nullopt;
+  if (n > size || state_bytes(n) != size) return std::nullopt;
+  return n;
+}
+
+bool load_state(const std::string& path, SavedState& s) {
+  const std::optional<std::uint64_t> count = cached_count(path);
+  if (!count) return false;
+  const std::uint64_t n = *count;
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(sizeof n);
   s.position.resize(n);
   s.velocity.resize(n);
   s.spin.resize(n);
@@ -118,12 +160,12 @@ SavedState settled_bed(const BenchOptions& o, const studies::SpreadingLayout& la
     std::cout << "bench: settled bed from cache " << path << "\n";
     return s;
   }
-  std::cout << "bench: settling " << o.particles << " particles once (cached in " << path << ")\n";
   Simulation sim = make_bed(o, layout);
   studies::FillSettings fill;
   fill.count = o.particles;
   fill.seed = o.seed;
-  studies::insert_fill_cloud(sim, layout, fill);
+  studies::insert_fill_cloud(sim, layout, fill);  // --particles is checked against the bed: it fits
+  std::cout << "bench: settling " << o.particles << " particles once (cached in " << path << ")\n";
   const auto t0 = std::chrono::steady_clock::now();
   const auto r = studies::settle(sim, fill.rest_energy_per_particle, fill.rest_window, fill.max_time,
                                  [&](const studies::SettleResult& r) {
@@ -319,8 +361,62 @@ nlohmann::json round_trips(const char* when) {
   return out;
 }
 
-void run_bench(BenchOptions o) {
+// --replicas K: the timed bed holds K copies of the settled one; refused when the machine's memory
+// cannot hold it (io/job_size.hpp), before the bed is settled.
+void check_replicas(const BenchOptions& o) {
+  const double particles = static_cast<double>(o.particles) * o.replicas;
+  io::check_particle_memory(particles, io::Location{"--replicas", "", 0},
+                            std::to_string(o.replicas) + " copies of a bed of " + std::to_string(o.particles) +
+                                " (--particles)");
+}
+
+// --cache DIR: a cached bed there is read; without one (or with one cut short) the bed is settled
+// and saved there, so DIR must then be a folder that can be written, tried before the settling.
+void check_cache(const BenchOptions& o) {
+  const std::string file = cache_file(o);
+  if (cached_count(file)) return;
+  if (const DirProblem p = dir_problem(o.cache_dir))
+    throw io::InputError(io::Location{o.cache_dir, "--cache", 0}, p.expected + " for the settled bed", p.got);
+  check_writable_file_path(file, "--cache", "the settled bed");
+  check_writable_file_path(file + ".tmp", "--cache", "the settled bed while it is written");
+}
+
+// --json FILE: written only after the timing, so its folder is tried (and left as it was) first.
+void check_json_path(const std::string& json) {
+  check_writable_file_path(json, "--json", "the results");
+  check_writable_file_path(json + ".tmp", "--json", "the results while they are written");
+  const fs::path parent = fs::path(json).parent_path();
+  if (const DirProblem p = dir_problem(parent.empty() ? "." : parent.string()))
+    throw io::InputError(io::Location{json, "--json", 0}, "a file in " + p.expected,
+                         (parent.empty() ? "." : parent.string()) + ": " + p.got);
+}
+
+// Every option checked, and --out tried, before anything is written or printed: a bench that
+// cannot write its results fails before it settles and times the bed.
+void check_bench(BenchOptions& o) {
+  check_replicas(o);
   if (o.cache_dir.empty()) o.cache_dir = (fs::canonical("/proc/self/exe").parent_path() / "bench-cache").string();
+  check_cache(o);
+  if (o.out.empty()) {
+    if (!o.json_path.empty()) check_json_path(o.json_path);
+    return;
+  }
+  check_output_dir(o.out);
+  const std::string json = (fs::path(o.out) / "bench.json").string();
+  check_writable_file_path(json, "--out", "the results");
+  check_writable_file_path(json + ".tmp", "--out", "the results while they are written");
+}
+
+// --out DIR: made before the timing starts (bench reads no file that could fail later).
+void use_output_dir(BenchOptions& o) {
+  fs::create_directories(o.out);
+  start_command_log(o.out);
+  o.json_path = (fs::path(o.out) / "bench.json").string();
+}
+
+void run_bench(BenchOptions o) {
+  check_bench(o);
+  if (!o.out.empty()) use_output_dir(o);
   const SavedState state = settled_bed(o, studies::build_spreading_layout(studies::SpreadingGeometry{}, 0));
   studies::SpreadingGeometry wide;
   wide.width_y *= o.replicas;
@@ -362,15 +458,51 @@ void run_bench(BenchOptions o) {
   }
 }
 
+// The counts of particles the bench bed can be filled with: the fill cloud over the reservoir
+// (studies::insert_fill_cloud: FillSettings' cloud packing over the reservoir's footprint) must be
+// at least one largest diameter high, or random insertion cannot place a sphere of it, and must
+// stay below the domain's top by one largest diameter (as a spreading study's fill.particles).
+struct CountRange {
+  long long lo = 1, hi = 1;
+};
+
+CountRange bed_particle_range() {
+  const studies::SpreadingLayout layout = studies::build_spreading_layout(studies::SpreadingGeometry{}, 0);
+  const studies::FillSettings fill;
+  double mean_volume = 0.0;
+  for (std::size_t k = 0; k < fill.diameters.size(); ++k)
+    mean_volume += fill.number_fractions[k] * std::numbers::pi / 6.0 * std::pow(fill.diameters[k], 3);
+  const double d_max = *std::max_element(fill.diameters.begin(), fill.diameters.end());
+  const double area = (layout.accumulation_end - layout.accumulation_begin) *
+                      (layout.domain.max.y() - layout.domain.min.y());
+  const auto height = [&](long long n) { return static_cast<double>(n) * mean_volume / (fill.cloud_packing * area); };
+  // As insert_fill_cloud and random_insertion compute it: the region must hold a sphere of d_max.
+  const auto holds_largest = [&](long long n) {
+    const double top = std::min(layout.feed_floor + height(n), layout.domain.max.z());
+    return !(top - 0.5 * d_max < layout.feed_floor + 0.5 * d_max);
+  };
+  CountRange r;
+  r.lo = std::max(1LL, static_cast<long long>(std::ceil(d_max * fill.cloud_packing * area / mean_volume)));
+  while (!holds_largest(r.lo)) ++r.lo;
+  while (r.lo > 1 && holds_largest(r.lo - 1)) --r.lo;
+  const double room = layout.domain.max.z() - d_max - layout.feed_floor;
+  r.hi = static_cast<long long>(std::floor(room * fill.cloud_packing * area / mean_volume));
+  while (layout.feed_floor + height(r.hi) > layout.domain.max.z() - d_max) --r.hi;
+  return r;
+}
+
 }  // namespace
 
 void add_bench_command(CLI::App& app) {
   auto opts = std::make_shared<BenchOptions>();
   CLI::App* cmd = app.add_subcommand("bench", "Time the engine on the paper's settled spreading bed");
-  // Bounds: a bed the size of the machine's memory at most (about 320 B a particle in the
-  // engine), a run that ends, a thread count the OpenMP runtime accepts.
-  cmd->add_option("--particles", opts->particles, "Particles in the bed")
-      ->check(count_in(1, 20'000'000))
+  // Bounds: a bed the reservoir can be filled with (bed_particle_range), a run that ends, a thread
+  // count the OpenMP runtime accepts; --replicas is checked against the memory (check_replicas).
+  const CountRange bed = bed_particle_range();
+  cmd->add_option("--particles", opts->particles, "Particles in the bed (as many as its reservoir can be filled with)")
+      ->check(count_in(bed.lo, bed.hi,
+                       "the reservoir's fill cloud must be at least one largest diameter high and stay one "
+                       "below the domain's top"))
       ->capture_default_str();
   cmd->add_option("--steps", opts->steps, "Timed steps per run")->check(count_in(1, 1'000'000'000))->capture_default_str();
   cmd->add_option("--threads", opts->threads, "Thread counts to time")->check(count_in(1, 4096))->capture_default_str();
@@ -379,10 +511,14 @@ void add_bench_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", opts->seed, "Seed of the fill")->capture_default_str();
   cmd->add_option("--replicas", opts->replicas,
-                  "Copies of the settled bed side by side along the periodic width (a wider bed)")
+                  "Copies of the settled bed side by side along the periodic width (a wider bed; at most as "
+                  "many as the memory holds)")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  cmd->add_option("--json", opts->json_path, "Where to write the JSON results")->capture_default_str();
+  CLI::Option* json = cmd->add_option("--json", opts->json_path, "Where to write the JSON results")->capture_default_str();
+  cmd->add_option("--out", opts->out, "Output directory: DIR/bench.json (instead of --json) and DIR/log.txt")
+      ->type_name("DIR")
+      ->excludes(json);
   cmd->add_flag("--per-cpu", opts->per_cpu,
                 "Also time one thread pinned to each CPU, judge the thread counts against the sum "
                 "of those cores' own rates, and measure the cache-line round trip between the CPUs "

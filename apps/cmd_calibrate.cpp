@@ -14,6 +14,7 @@
 #include "apps/calibrate_command.hpp"
 #include "apps/cli_checks.hpp"
 #include "apps/cli_options.hpp"
+#include "apps/command_log.hpp"
 #include "io/yaml_reader.hpp"
 #include "calibration/calibrate_config.hpp"
 #include "io/input_error.hpp"
@@ -50,6 +51,7 @@ void print_evaluation_line(const calibration::CalibrateSettings& s, const calibr
 void run_calibrate(const CalibrateOptions& o) {
   calibration::CalibrateConfig c = calibration::load_calibrate_config(o.config, o.overrides);
   check_output_dir(o.out);
+  start_command_log(o.out, o.progress_interval);
   if (o.threads > 0) c.settings.threads = o.threads;
   if (o.parallel > 0) c.settings.parallel_evaluations = o.parallel;
   fs::create_directories(o.out);
@@ -91,7 +93,9 @@ void add_calibrate_command(CLI::App& app) {
   add_threads_option(cmd, o->threads, "OpenMP threads in all (default: all)");
   cmd->add_option("--parallel", o->parallel, "Experiment runs at once (threads are shared among them)")
       ->check(count_in(1, 4096));
-  cmd->add_flag("--quiet", o->quiet, "No line per evaluation on stderr");
+  add_progress_options(cmd, o->quiet, o->progress_interval,
+                       "Accepted as by the other commands; calibrate prints one progress line per finished "
+                       "evaluation, whatever the interval");
   cmd->callback([o] { run_calibrate(*o); });
 }
 

@@ -9,6 +9,7 @@
 
 #include "apps/calibrate_command.hpp"
 #include "apps/cli_options.hpp"
+#include "apps/command_log.hpp"
 #include "apps/pipeline_command.hpp"
 #include "apps/report_command.hpp"
 #include "apps/spread_command.hpp"
@@ -78,6 +79,7 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 void run_pipeline(const PipelineOptions& o) {
   PipelineConfig p = load_pipeline_config(o.config, o.overrides);
   check_output_dir(o.out);
+  start_command_log(o.out, o.progress_interval);  // the stages and the report log into it too
   const fs::path out(o.out);
   fs::create_directories(out);
   const auto start = std::chrono::steady_clock::now();
@@ -97,6 +99,7 @@ void run_pipeline(const PipelineOptions& o) {
   c.overrides = p.calibration_overrides;
   c.threads = o.threads;
   c.quiet = o.quiet;
+  c.progress_interval = o.progress_interval;
   run_calibrate(c);
   record["calibration"]["wall_time_s"] = seconds_since(start);
 

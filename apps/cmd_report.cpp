@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "apps/command_log.hpp"
 #include "apps/commands.hpp"
 #include "apps/report_command.hpp"
 #include "io/input_error.hpp"
@@ -41,6 +42,7 @@ std::string find_report_script() {
 int run_report(const std::string& dir) {
   if (!fs::is_directory(dir))
     throw io::InputError(io::Location{dir, "DIR", 0}, "a results folder", "no such folder");
+  start_command_log(dir);  // the script's lines (it inherits stdout and stderr) go into it too
   const std::string script = find_report_script();
   if (access(python, X_OK) != 0)
     throw std::runtime_error(std::string(python) + " not found (scripts/install-deps.sh installs it)");

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_options.hpp"
+#include "apps/command_log.hpp"
 #include "apps/calibration_commands.hpp"
 #include "calibration/config.hpp"
 #include "io/hdf5_writer.hpp"
@@ -91,6 +92,8 @@ nlohmann::json make_summary(const ReposeOptions& o, const calibration::ReposeCon
 void run(const ReposeOptions& o) {
   const calibration::ReposeConfig c = calibration::load_repose_config(o.config, o.overrides);
   check_output_dir(o.out);
+  start_command_log(o.out, o.progress_interval);
+  fs::create_directories(o.out);  // now, so that DIR/log.txt follows the experiment as it runs
   if (o.threads > 0) omp_set_num_threads(o.threads);
   const std::size_t count = calibration::repose_particle_count(c.powder, c.setup);
   if (!o.quiet)
@@ -110,7 +113,6 @@ void run(const ReposeOptions& o) {
   const calibration::ReposeResult r = calibration::run_repose(c.powder, c.setup, c.seed, on_progress);
   progress.finish();
   for (const auto& w : r.warnings) std::fprintf(stderr, "powderbed: warning: %s\n", w.c_str());
-  fs::create_directories(o.out);
   const fs::path out(o.out);
   io::write_particle_state((out / "final.h5").string(), io::capture_state(*r.final_state, c.resolved_yaml, {c.seed}));
   io::write_json_file((out / "summary.json").string(), make_summary(o, c, r));

@@ -10,10 +10,13 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <string>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_checks.hpp"
 #include "apps/cli_options.hpp"
+#include "apps/command_log.hpp"
 #include "apps/commands.hpp"
 #include "io/checkpoint_file.hpp"
 #include "io/hdf5_writer.hpp"
@@ -170,10 +173,21 @@ void print_report(const nlohmann::json& s, const fs::path& out) {
 // The output directory may exist (results are replaced atomically) but must not be a file.
 bool finished_in(const fs::path& out, const io::SceneConfig& scene);
 
-// DIR must be writable; a finished result of another scene in it is kept unless --force (a
-// rerun of the same scene replaces its own result).
+// DIR must be writable, and every file the run writes into it (each through a .tmp file renamed
+// into place, the command log appended to) absent or a regular file: a folder in a result's place
+// would fail only at the end of the run. A finished result of another scene in DIR is kept unless
+// --force (a rerun of the same scene replaces its own result).
 void check_run_output_dir(const RunOptions& opts, const io::SceneConfig& scene) {
   const fs::path out(opts.out);
+  const std::pair<std::string, const char*> files[] = {{"final.h5", "the run's final state"},
+                                                       {"final.xmf", "the final state's ParaView file"},
+                                                       {"summary.json", "the run's summary"},
+                                                       {"checkpoint.h5", "the run's checkpoint"}};
+  for (const auto& [name, what] : files) {
+    check_writable_file_path((out / name).string(), "--out", what);
+    check_writable_file_path((out / (name + ".tmp")).string(), "--out", std::string(what) + " while it is written");
+  }
+  check_writable_file_path((out / command_log_name()).string(), "--out", "the command log");
   if (!opts.force && fs::exists(out / "summary.json") && !finished_in(out, scene))
     throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory without another scene's result",
                          "one that holds the finished result of another scene or other --set values "
@@ -202,8 +216,16 @@ bool finished_in(const fs::path& out, const io::SceneConfig& scene) {
 bool resume_from_checkpoint(const fs::path& path, const io::SceneConfig& scene, Simulation& sim,
                             RunStats& stats, io::SnapshotRecorder& snaps) {
   if (!fs::exists(path)) return false;
-  const io::Checkpoint c = io::read_checkpoint(path.string());
   const io::Location where{path.string(), "--resume", 0};
+  io::Checkpoint c;
+  try {
+    c = io::read_checkpoint(path.string());
+  } catch (const std::runtime_error& e) {
+    // A damaged file (a disk that filled, a copy cut short) or a file of another kind.
+    std::string why = e.what();  // "PATH: reason"
+    if (why.rfind(path.string() + ": ", 0) == 0) why = why.substr(path.string().size() + 2);
+    throw io::InputError(where, "a checkpoint written by powderbed run (delete it, or run without --resume)", why);
+  }
   if (c.scene != scene.resolved_yaml)
     throw io::InputError(where, "a checkpoint of this scene",
                          "one written for a different scene or --set values (run without --resume to start afresh)");
@@ -225,6 +247,7 @@ void run_scene(const RunOptions& opts) {
   const Clock::time_point setup_start = Clock::now();
   const io::SceneConfig scene = io::load_scene(opts.scene, opts.overrides);
   check_run_output_dir(opts, scene);
+  start_command_log(opts.out, opts.progress_interval);
   const fs::path out(opts.out);
   if (opts.resume && finished_in(out, scene)) {
     if (!opts.quiet) std::fprintf(stderr, "powderbed run: %s is finished; nothing to resume\n", opts.out.c_str());
@@ -247,7 +270,7 @@ void run_scene(const RunOptions& opts) {
     std::fprintf(stderr, resumed ? "powderbed run: resuming from %s at step %lld\n"
                                  : "powderbed run: no checkpoint %s; starting from step %lld\n",
                  checkpoint.string().c_str(), static_cast<long long>(sim->step_count()));
-  if (!opts.quiet && resumed && stats.resumed_from_git_revision != git_revision())
+  if (resumed && stats.resumed_from_git_revision != git_revision())
     std::fprintf(stderr, "powderbed run: warning: %s was written by revision %s, this build is %s\n",
                  checkpoint.string().c_str(), stats.resumed_from_git_revision.c_str(), git_revision());
 

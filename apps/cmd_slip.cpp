@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_options.hpp"
+#include "apps/command_log.hpp"
 #include "apps/calibration_commands.hpp"
 #include "calibration/config.hpp"
 #include "io/hdf5_writer.hpp"
@@ -112,6 +113,8 @@ nlohmann::json make_summary(const SlipOptions& o, const calibration::SlipConfig&
 void run(const SlipOptions& o) {
   const calibration::SlipConfig c = calibration::load_slip_config(o.config, o.overrides);
   check_output_dir(o.out);
+  start_command_log(o.out, o.progress_interval);
+  fs::create_directories(o.out);  // now, so that DIR/log.txt follows the experiment as it runs
   if (o.threads > 0) omp_set_num_threads(o.threads);
   if (!o.quiet)
     std::fprintf(stderr, "powderbed: slip: %zu particles, %.3g mean diameters thick, seed %llu, %d thread(s)\n",
@@ -129,7 +132,6 @@ void run(const SlipOptions& o) {
   };
   const calibration::SlipResult r = calibration::run_slip(c.powder, c.setup, c.seed, progress);
   for (const auto& w : r.warnings) std::fprintf(stderr, "powderbed: warning: %s\n", w.c_str());
-  fs::create_directories(o.out);
   const fs::path out(o.out);
   io::write_particle_state((out / "final.h5").string(), io::capture_state(*r.final_state, c.resolved_yaml, {c.seed}));
   // The settled layer before any tilt: every trial starts from it (and a cross-check with

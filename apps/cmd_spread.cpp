@@ -11,6 +11,7 @@
 
 #include "apps/cli_options.hpp"
 #include "apps/cli_checks.hpp"
+#include "apps/command_log.hpp"
 #include "apps/spread_command.hpp"
 #include "io/input_error.hpp"
 #include "studies/spread_study.hpp"
@@ -52,21 +53,29 @@ void print_report(const nlohmann::json& summary, const studies::SweepOutcome& o,
   std::printf("  summary    %s\n", (fs::path(out) / "summary.json").string().c_str());
 }
 
+// DIR as the command needs it: writable, or for --aggregate-only an existing study folder.
+void check_study_dir(const SpreadOptions& opts) {
+  if (fs::exists(opts.out) && !fs::is_directory(opts.out))
+    throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory", "an existing file");
+  if (!opts.aggregate_only)
+    check_output_dir(opts.out);
+  else if (!fs::is_directory(opts.out))
+    throw io::InputError(io::Location{opts.out, "--out", 0}, "an existing study directory", "none");
+}
+
 }  // namespace
 
 void run_spread(const SpreadOptions& opts) {
   const studies::SpreadConfig config =
       studies::load_spread_config(opts.config, opts.overrides, opts.calibration);
-  if (fs::exists(opts.out) && !fs::is_directory(opts.out))
-    throw io::InputError(io::Location{opts.out, "--out", 0}, "a directory", "an existing file");
-  if (!opts.quiet && !config.timestep.warning.empty())
+  check_study_dir(opts);
+  start_command_log(opts.out, opts.progress_interval);  // before the warnings, which it must hold
+  if (!config.timestep.warning.empty())
     std::fprintf(stderr, "powderbed: warning: %s\n", config.timestep.warning.c_str());
   // The calibration's warnings go with its set, on every run that uses it.
   for (const auto& w : config.calibration_warnings) std::fprintf(stderr, "powderbed: warning: %s\n", w.c_str());
   if (opts.aggregate_only) {
     // Summarise what is there (e.g. cases run by several processes or machines into one DIR).
-    if (!fs::is_directory(opts.out))
-      throw io::InputError(io::Location{opts.out, "--out", 0}, "an existing study directory", "none");
     const nlohmann::json summary = studies::write_spread_summary(config, opts.out);
     studies::SweepOutcome o;
     o.cases = config.cases().size();
@@ -74,7 +83,6 @@ void run_spread(const SpreadOptions& opts) {
     print_report(summary, o, opts.out);
     return;
   }
-  check_output_dir(opts.out);
   fs::create_directories(opts.out);
   studies::SweepOptions so;
   so.out_dir = opts.out;
@@ -102,7 +110,10 @@ void add_spread_command(CLI::App& app) {
   add_out_option(cmd, opts->out, "Output directory (finished cases in it are skipped)");
   add_set_option(cmd, opts->overrides, "sweep.seeds=1");
   cmd->add_option("--calibration", opts->calibration,
-                  "Calibration result folder: DIR/summary.json's `parameters` set materials.powder");
+                  "Calibration result folder: DIR/summary.json's `parameters` set materials.powder")
+      ->check(CLI::Validator(
+          [](const std::string& v) { return v.empty() ? std::string("expected a calibration folder, got ''") : std::string(); },
+          "DIR"));
   add_threads_option(cmd, opts->threads, "Threads of this process (default: all)");
   cmd->add_option("--jobs", opts->jobs,
                   "Cases run at once, sharing the threads (default: one case per thread)")

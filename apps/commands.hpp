@@ -19,6 +19,6 @@ class ExitCode : public std::exception {
 };
 
 void add_run_command(CLI::App& app);    // powderbed run SCENE.yaml --out DIR
-void add_bench_command(CLI::App& app);  // powderbed bench [--steps N] [--threads 1,2] [--json FILE]
+void add_bench_command(CLI::App& app);  // powderbed bench [--steps N] [--threads 1,2] [--json FILE | --out DIR]
 
 }  // namespace pb::app

@@ -8,6 +8,7 @@
 
 #include "apps/calibrate_command.hpp"
 #include "apps/cli_options.hpp"
+#include "apps/command_log.hpp"
 #include "apps/calibration_commands.hpp"
 #include "apps/commands.hpp"
 #include "apps/pipeline_command.hpp"
@@ -47,6 +48,26 @@ std::string explain(const CLI::App& app, const CLI::ParseError& e, int argc, cha
   return "unknown command '" + first + "'; the commands are " + commands + " (see powderbed --help)";
 }
 
+// Parses the command line, which runs the command; returns the exit code, the error reported.
+int run_command(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {  // --help, --version
+    return app.exit(e);
+  } catch (const pb::app::ExitCode& e) {
+    return e.code();
+  } catch (const CLI::ParseError& e) {
+    return report_error(explain(app, e, argc, argv), exit_bad_input);
+  } catch (const pb::io::InputError& e) {
+    return report_error(e.what(), exit_bad_input);
+  } catch (const pb::BlowUpError& e) {
+    return report_error(e.what(), exit_failure);
+  } catch (const std::exception& e) {
+    return report_error(e.what(), exit_failure);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -66,20 +87,7 @@ int main(int argc, char** argv) {
   pb::app::add_run_command(app);
   pb::app::add_bench_command(app);
   pb::app::set_command_line(argc, argv);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {  // --help, --version
-    return app.exit(e);
-  } catch (const pb::app::ExitCode& e) {
-    return e.code();
-  } catch (const CLI::ParseError& e) {
-    return report_error(explain(app, e, argc, argv), exit_bad_input);
-  } catch (const pb::io::InputError& e) {
-    return report_error(e.what(), exit_bad_input);
-  } catch (const pb::BlowUpError& e) {
-    return report_error(e.what(), exit_failure);
-  } catch (const std::exception& e) {
-    return report_error(e.what(), exit_failure);
-  }
-  return 0;
+  const int code = run_command(app, argc, argv);
+  pb::app::finish_command_log(code);  // after the error line, which DIR/log.txt holds too
+  return code;
 }

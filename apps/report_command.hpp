@@ -13,7 +13,8 @@ namespace pb::app {
 // std::runtime_error naming both places when neither exists.
 std::string find_report_script();
 
-// Runs the script on dir; returns its exit code (0 written, 2 nothing recognisable in dir).
+// Runs the script on dir, logging into DIR/log.txt; returns its exit code (0 written, 2 nothing
+// recognisable in dir).
 int run_report(const std::string& dir);
 
 void add_report_command(CLI::App& app);
