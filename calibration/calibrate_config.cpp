@@ -4,6 +4,7 @@
 
 #include <nlopt.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -82,6 +83,15 @@ void read_targets(const MapReader& root, CalibrateSettings& s, const std::string
   }
 }
 
+// The values a material parameter can take (the materials' schema): bounds and fixed values of
+// the calibration must lie in it.
+Range physical_range(const std::string& name) {
+  if (name == "poisson_ratio") return Range::half_open(0.0, 0.5);
+  if (name == "restitution") return Range::open_closed(0.0, 1.0);
+  if (name == "density" || name == "youngs_modulus") return Range::positive();
+  return Range::non_negative();
+}
+
 void read_parameters(const MapReader& root, CalibrateSettings& s) {
   if (!root.has("parameters")) {
     s.parameters = {{"sliding_friction", 0.1, 1.0}, {"cohesion_energy_density", 0.0, 2e5}};
@@ -91,11 +101,11 @@ void read_parameters(const MapReader& root, CalibrateSettings& s) {
     const std::string name = canonical(root.map("parameters"), key);
     if (m.has("fixed")) {
       m.allow_only({"fixed"});
-      s.fixed.push_back({name, m.number("fixed", Range::non_negative())});
+      s.fixed.push_back({name, m.number("fixed", physical_range(name))});
       continue;
     }
     m.allow_only({"lower", "upper", "start"});
-    FreeParameter p{name, m.number("lower", Range::non_negative()), m.number("upper", Range::non_negative())};
+    FreeParameter p{name, m.number("lower", physical_range(name)), m.number("upper", physical_range(name))};
     if (!(p.upper > p.lower)) throw m.error("upper", "a number > lower (" + io::format_number(p.lower) + ")",
                                             io::format_number(p.upper));
     if (m.has("start")) p.start = m.number("start", Range::closed(p.lower, p.upper));
@@ -175,6 +185,8 @@ CalibrateConfig parse_calibrate_config(const io::YamlDocument& doc) {
     s.seeds.clear();
     for (double v : root.numbers("seeds", Range::non_negative(), 1)) {
       if (v != std::floor(v)) throw root.error("seeds", "a list of non-negative integers", io::format_number(v));
+      if (std::find(s.seeds.begin(), s.seeds.end(), static_cast<std::uint64_t>(v)) != s.seeds.end())
+        throw root.error("seeds", "distinct seeds", io::format_number(v) + " twice");
       s.seeds.push_back(static_cast<std::uint64_t>(v));
     }
   }

@@ -98,10 +98,6 @@ struct LocalPlane {
 LocalPlane fit_local_plane(const std::vector<Evaluation>& evals, const EvaluationStore& store,
                            const std::vector<double>& centre);
 
-// Linear algebra helpers: solves A x = b (n x n, row-major) by Gauss-Jordan; false if singular.
-bool solve(std::vector<std::vector<double>> a, std::vector<double>& b);
-bool invert(std::vector<std::vector<double>>& a);
-
 // The u points of the n x m x ... grid over the bounds.
 std::vector<std::vector<double>> grid_points(const CalibrateSettings& s);
 

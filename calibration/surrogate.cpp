@@ -3,45 +3,13 @@
 // the proposed point is evaluated, the surfaces refitted; stops when both relative errors are
 // below tolerance_rel, on the budget, or when the surfaces propose an evaluated point again.
 #include <algorithm>
+#include <Eigen/Dense>
 #include <cmath>
 #include <nlopt.hpp>
 
 #include "calibration/search.hpp"
 
 namespace pb::calibration::detail {
-
-bool solve(std::vector<std::vector<double>> a, std::vector<double>& b) {
-  const std::size_t n = b.size();
-  for (std::size_t c = 0; c < n; ++c) {
-    std::size_t piv = c;
-    for (std::size_t r = c + 1; r < n; ++r)
-      if (std::abs(a[r][c]) > std::abs(a[piv][c])) piv = r;
-    if (std::abs(a[piv][c]) < 1e-300) return false;
-    std::swap(a[c], a[piv]);
-    std::swap(b[c], b[piv]);
-    for (std::size_t r = 0; r < n; ++r) {
-      if (r == c) continue;
-      const double f = a[r][c] / a[c][c];
-      for (std::size_t k = c; k < n; ++k) a[r][k] -= f * a[c][k];
-      b[r] -= f * b[c];
-    }
-  }
-  for (std::size_t c = 0; c < n; ++c) b[c] /= a[c][c];
-  return true;
-}
-
-bool invert(std::vector<std::vector<double>>& a) {
-  const std::size_t n = a.size();
-  std::vector<std::vector<double>> inv(n, std::vector<double>(n, 0.0));
-  for (std::size_t c = 0; c < n; ++c) {
-    std::vector<double> e(n, 0.0);
-    e[c] = 1.0;
-    if (!solve(a, e)) return false;
-    for (std::size_t r = 0; r < n; ++r) inv[r][c] = e[r];
-  }
-  a = inv;
-  return true;
-}
 
 std::vector<double> ResponseSurface::basis(const std::vector<double>& u) const {
   std::vector<double> b{1.0};
@@ -57,19 +25,21 @@ void ResponseSurface::fit(const std::vector<std::vector<double>>& u, const std::
   const int n = static_cast<int>(u.size());
   const int quadratic = 1 + p_ + p_ * (p_ + 1) / 2;
   order_ = n >= quadratic ? 2 : (n >= 1 + p_ ? 1 : 0);
-  const std::size_t m = basis(std::vector<double>(p_, 0.0)).size();
-  std::vector<std::vector<double>> ata(m, std::vector<double>(m, 0.0));
-  std::vector<double> aty(m, 0.0);
+  const auto m = static_cast<Eigen::Index>(basis(std::vector<double>(p_, 0.0)).size());
+  // Least squares by column-pivoted QR on the design matrix, with m rows of a tiny ridge
+  // (sqrt(1e-9 (1 + column's sum of squares)) on the diagonal) so that an underdetermined or
+  // degenerate design still gives a finite, smallest surface.
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + m, m);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + m);
   for (int i = 0; i < n; ++i) {
-    const auto b = basis(u[i]);
-    for (std::size_t r = 0; r < m; ++r) {
-      aty[r] += b[r] * y[i];
-      for (std::size_t c = 0; c < m; ++c) ata[r][c] += b[r] * b[c];
-    }
+    const std::vector<double> b = basis(u[i]);
+    a.row(i) = Eigen::Map<const Eigen::RowVectorXd>(b.data(), m);
+    rhs(i) = y[i];
   }
-  for (std::size_t r = 0; r < m; ++r) ata[r][r] += 1e-9 * (1.0 + ata[r][r]);  // tiny ridge
-  coef_ = aty;
-  if (!solve(ata, coef_)) coef_.assign(m, 0.0);
+  for (Eigen::Index r = 0; r < m; ++r) a(n + r, r) = std::sqrt(1e-9 * (1.0 + a.topRows(n).col(r).squaredNorm()));
+  const Eigen::VectorXd c = a.colPivHouseholderQr().solve(rhs);
+  coef_.assign(c.data(), c.data() + m);
+  if (!c.allFinite()) coef_.assign(static_cast<std::size_t>(m), 0.0);
   double sq = 0.0;
   for (int i = 0; i < n; ++i) sq += std::pow(value(u[i]) - y[i], 2);
   rms_ = n > 0 ? std::sqrt(sq / n) : 0.0;
