@@ -43,7 +43,9 @@ geometry:
   zone_gap: 150.0e-6                # L_in: table between reservoir and deposition pocket
   deposition_length: 1250.0e-6      # L_dep: the deposition pocket (its far wall: the rebound wall)
   blade_width: 250.0e-6             # W_blade
-  reservoir_depth: 250.0e-6         # * floor of the reservoir below the table surface
+  reservoir_depth: 125.0e-6         # * floor of the reservoir below the table surface: of the
+                                    #   readings in data/paper/readings.yaml the closest to the
+                                    #   paper's reservoir (docs/spreading-results.md)
   accumulation_start: 300.0e-6      # * x where the reservoir begins (the blade parks before it)
   blade_start_clearance: 25.0e-6    # * parked blade's leading face to the reservoir edge
   blade_overrun: 275.0e-6           # * travel of the leading face past the deposition pocket
