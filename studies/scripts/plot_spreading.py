@@ -113,6 +113,9 @@ def draw_blade(ax, front_um, width_um, bottom_um, top_um=1e5, edge_label=True):
 
 
 def group_colors(groups):
+    """One colour per group: tab10, or tab20 for more than ten groups."""
+    if len(groups) > 10:
+        return plt.cm.tab20(np.arange(len(groups)) % 20)
     return plt.cm.tab10(np.arange(max(1, len(groups))) % 10)
 
 
@@ -289,7 +292,8 @@ def draw_reservoir(ax, groups, results=None):
     labels = []
     for k, (g, color) in enumerate(zip(groups, group_colors(groups))):
         m = g["reservoir_mass_fraction"]
-        labels.append(group_label(g) + f"\n{m.get('n', len(g['seeds']))} of {study_seeds(g)} seeds")
+        seeds = f"{m.get('n', len(g['seeds']))} of {study_seeds(g)} seeds"
+        labels.append(group_label(g) + ("\n" if len(groups) <= 4 else ", ") + seeds)
         if m["mean"] is None:
             continue
         ax.bar(k, m["mean"] * 100, color=color, alpha=0.55, width=0.6)
@@ -298,7 +302,9 @@ def draw_reservoir(ax, groups, results=None):
             ax.plot([k] * len(vals), vals, "o", color="k", ms=4, zorder=3)
             if len(vals) >= 2:
                 ax.vlines(k, min(vals), max(vals), color="k", lw=1.2, zorder=3)
-    ax.set_xticks(range(len(groups)), labels)
+    # Many groups: the labels are turned so that they do not run into each other.
+    ax.set_xticks(range(len(groups)), labels, rotation=0 if len(groups) <= 4 else 60,
+                  ha="center" if len(groups) <= 4 else "right", rotation_mode="anchor")
     ax.set(ylabel="reservoir mass left [% of the feedstock]", ylim=(0, 100),
            title="Reservoir after the pass (bar: mean; dots: the seeds, line: their min-max)")
 
