@@ -1,4 +1,5 @@
 // Simulation::save_state / restore_state: a copy of the engine's memory (simulation_state.hpp).
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -23,6 +24,11 @@ void check_consistent(const SimulationState& s, std::size_t walls, std::size_t m
               P.id.size() == n,
           "particle arrays differ in length");
   for (int m : P.material) require(m >= 0 && static_cast<std::size_t>(m) < materials, "unknown material");
+  // A state with a non-finite value (a damaged file) would blow up at its first step.
+  for (std::size_t i = 0; i < n; ++i)
+    require(P.position[i].allFinite() && P.velocity[i].allFinite() && P.angular_velocity[i].allFinite() &&
+                std::isfinite(P.radius[i]) && P.radius[i] > 0.0 && std::isfinite(P.mass[i]) && P.mass[i] > 0.0,
+            "particle " + std::to_string(P.id[i]) + " has a non-finite or non-positive value");
   if (!s.prepared) return;  // not built since the last change: rebuilt before the next step
   require(s.position_at_build.size() == n, "build reference positions do not match the particle count");
   require(s.pair_begin.size() == n + 1 && s.reverse_begin.size() == n + 1 && s.wall_begin.size() == n + 1,

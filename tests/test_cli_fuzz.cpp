@@ -1058,6 +1058,7 @@ std::vector<Row> formerly_failing_rows() {
        "{out}/checkpoint.h5: --resume"},
       {"overwritten-middle", "checkpoint", resume, {sc, checkpoint(Damage::flip_middle)}, 2,
        "{out}/checkpoint.h5: --resume"},
+      {"nan-positions", "checkpoint", resume, {sc, checkpoint(Damage::nan_positions)}, 2, "{out}/checkpoint.h5"},
   };
 }
 
@@ -1100,9 +1101,6 @@ std::vector<Row> known_failures() {
        "blames 'spreading.yaml: sweep.seed (from --set)': the value is in pipeline.yaml's spreading.set"},
       {"stage-set-bad-value", "pipeline", pipeline, {stage_set("sweep.seeds=0")}, 2, "{dir}/pipeline.yaml",
        "blames 'spreading.yaml: sweep.seeds (from --set)', not pipeline.yaml"},
-      {"nan-positions", "checkpoint", resume, {sc, checkpoint(Damage::nan_positions)}, 2, "{out}/checkpoint.h5",
-       "exit 1 'blow-up at step 11 ... non-finite position': restore_state does not check that the state is finite "
-       "(core/simulation_state.cpp check_consistent)"},
   };
 }
 
