@@ -1,7 +1,8 @@
-// powderbed spread FILE.yaml --out DIR: a sweep of blade speeds x layer gaps x seeds of the
+// powderbed spread FILE.yaml --out DIR: a sweep of blade speeds x layer gaps x seeds (x any other swept key) of the
 // paper's recoater, each case its own simulation (DIR/cases/<case>/result.h5, result.json),
 // aggregated into DIR/summary.json. Finished cases are skipped when rerun. The config is read
 // and validated before anything runs or is written.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -37,17 +38,20 @@ std::string spread_or_na(const nlohmann::json& stat, double scale) {
 void print_report(const nlohmann::json& summary, const studies::SweepOutcome& o, const std::string& out) {
   std::printf("powderbed spread: %zu case(s): %zu run, %zu skipped (finished), %zu failed\n", o.cases, o.ran,
               o.skipped, o.failed);
-  std::printf("  %-28s %5s %18s %18s %14s %10s\n", "speed x gap", "seeds", "dyn. repose (deg)",
-              "reservoir mass", "D before/after", "wall (s)");
+  // The name column is as wide as the longest group name (a sweep point's label lengthens it).
+  int width = 28;
+  for (const auto& c : summary["cases"]) width = std::max(width, static_cast<int>(c["name"].get<std::string>().size()));
+  std::printf("  %-*s %5s %18s %18s %14s %10s\n", width, "group", "seeds", "dyn. repose (deg)", "reservoir mass",
+              "D before/after", "wall (s)");
   for (const auto& c : summary["cases"]) {
     const auto& a = c["dynamic_repose_deg"];
     const auto& m = c["reservoir_mass_fraction"];
     const auto& d = c["reservoir_mean_diameter_m"];
     std::printf(
-        "  %-28s %5zu %18s %18s %14s %10.0f\n", c["name"].get<std::string>().c_str(), c["seeds"].size(),
+        "  %-*s %5zu %18s %18s %15s %10.0f\n", width, c["name"].get<std::string>().c_str(), c["seeds"].size(),
         (fmt_or_na(a["mean"], 1.0, "%.1f") + " +- " + spread_or_na(a, 1.0)).c_str(),
         (fmt_or_na(m["mean"], 100.0, "%.1f") + " +- " + spread_or_na(m, 100.0) + " %").c_str(),
-        (fmt_or_na(d["before"], 1e6, "%.1f") + "/" + fmt_or_na(d["after"], 1e6, "%.1f") + " um").c_str(),
+        (fmt_or_na(d["before"], 1e6, "%.1f") + "/" + fmt_or_na(d["after"], 1e6, "%.1f") + " µm").c_str(),
         c["wall_time_s"].get<double>());
   }
   std::printf("  summary    %s\n", (fs::path(out) / "summary.json").string().c_str());
