@@ -1014,11 +1014,6 @@ std::vector<Row> formerly_failing_rows() {
   const auto c = [](const std::string& from, const std::string& to) {
     return text("calibrate.yaml", edit(quick_calibrate(), from, to));
   };
-  const std::string pipeline = "pipeline {dir}/pipeline.yaml --out {out} --quiet";
-  const auto stage_set = [](const std::string& set) {
-    return text("pipeline.yaml", "calibration: {file: {src}/data/quick/calibrate.yaml}\n"
-                                 "spreading: {file: {src}/data/quick/spreading.yaml, set: [" + set + "]}\n");
-  };
   std::string many_cases = edit(quick("spreading.yaml"), "blade_speeds_m_s: [0.04, 0.1]",
                                 "blade_speeds_m_s: " + number_list(300, 0.01, 0.0001, "%.5f"));
   many_cases = edit(many_cases, "layer_gaps_m: [100.0e-6]", "layer_gaps_m: " + number_list(300, 100e-6, 0.01e-6, "%.4e"));
@@ -1064,10 +1059,6 @@ std::vector<Row> formerly_failing_rows() {
 
 std::vector<Row> known_failures() {
   const std::string run = run_tiny;
-  const std::string q = "{src}/data/quick/";
-  const Fixture sc = scene(tiny_scene);
-  const std::string resume = "run {dir}/scene.yaml --out {out} --quiet --resume --threads 1";
-  const std::string with_calibration = "spread " + q + "spreading.yaml --out {out} --quiet --calibration {dir}/cal";
   const std::string calibrate = "calibrate {dir}/calibrate.yaml --out {out} --quiet";
   const auto c = [](const std::string& from, const std::string& to) {
     return text("calibrate.yaml", edit(quick_calibrate(), from, to));
@@ -1077,10 +1068,6 @@ std::vector<Row> known_failures() {
     return text("pipeline.yaml", "calibration: {file: {src}/data/quick/calibrate.yaml}\n"
                                  "spreading: {file: {src}/data/quick/spreading.yaml, set: [" + set + "]}\n");
   };
-  std::string many_cases = edit(quick("spreading.yaml"), "blade_speeds_m_s: [0.04, 0.1]",
-                                "blade_speeds_m_s: " + number_list(300, 0.01, 0.0001, "%.5f"));
-  many_cases = edit(many_cases, "layer_gaps_m: [100.0e-6]", "layer_gaps_m: " + number_list(300, 100e-6, 0.01e-6, "%.4e"));
-  many_cases = edit(many_cases, "  seeds: 2", "  seeds: 1000");
   return {
       // YAML files: io/yaml_reader.cpp.
       {"unclosed-quote", "scene", run, {scene(std::string("description: \"never closed\n") + tiny_scene)}, 2,
