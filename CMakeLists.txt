@@ -50,8 +50,9 @@ add_custom_target(git_revision ALL
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(parallel)
-add_subdirectory(studies)
+add_subdirectory(powder)
 add_subdirectory(calibration)
+add_subdirectory(studies)
 add_subdirectory(apps)
 
 if(POWDERBED_BUILD_TESTS)

@@ -1,13 +1,10 @@
 # The `powderbed` executable: one CLI11 app, each sub-command in its own apps/cmd_*.cpp.
 # The commands form a library so that tests can link them too.
 file(GLOB POWDERBED_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_library(powderbed_app_lib STATIC ${POWDERBED_COMMAND_SOURCES} bench_cpus.cpp cli_options.cpp command_log.cpp)
+add_library(powderbed_app_lib STATIC ${POWDERBED_COMMAND_SOURCES} bench_cpus.cpp cli_options.cpp command_log.cpp machine_load.cpp)
 target_include_directories(powderbed_app_lib PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(powderbed_app_lib PUBLIC powderbed_core powderbed_io CLI11::CLI11
+target_link_libraries(powderbed_app_lib PUBLIC powderbed_studies powderbed_calibration powderbed_io CLI11::CLI11
                       nlohmann_json::nlohmann_json)
-if(TARGET powderbed_studies)
-  target_link_libraries(powderbed_app_lib PUBLIC powderbed_studies)
-endif()
 
 set_property(SOURCE cmd_bench.cpp APPEND PROPERTY COMPILE_DEFINITIONS
              "POWDERBED_COMPILE_FLAGS=\"${POWDERBED_COMPILE_FLAGS}\"")
@@ -15,11 +12,6 @@ set_property(SOURCE cmd_bench.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 add_executable(powderbed main.cpp)
 target_link_libraries(powderbed PRIVATE powderbed_app_lib)
 set_target_properties(powderbed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-
-# The virtual calibration experiments (apps/cmd_repose.cpp, apps/cmd_slip.cpp).
-if(TARGET powderbed_calibration)
-  target_link_libraries(powderbed_app_lib PUBLIC powderbed_calibration)
-endif()
 
 # `powderbed report` runs studies/scripts/report.py: from an installed tree
 # (share/powderbed/scripts beside bin/), else from this source tree (a fresh clone's build).

@@ -5,11 +5,16 @@
 #include <string>
 #include <vector>
 
+#include "io/yaml_reader.hpp"
+
 namespace pb::app {
 
 struct CalibrateOptions {
   std::string config, out;
-  std::vector<std::string> overrides;
+  std::vector<std::string> overrides;  // --set
+  // Entries of a pipeline file's `set:` list for this stage, applied before `overrides`; their
+  // errors name the pipeline file and line.
+  std::vector<io::Assignment> stage_settings;
   int threads = 0, parallel = 0;
   bool quiet = false;  // no line per evaluation
   // Accepted like every long command's (a pipeline passes its own on): calibrate's progress is one

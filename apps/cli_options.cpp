@@ -28,6 +28,13 @@ void add_threads_option(CLI::App* cmd, int& threads, const std::string& help) {
   cmd->add_option("--threads", threads, help)->check(count_in(1, 4096))->type_name("N");
 }
 
+std::vector<io::Assignment> stage_then_flags(const std::vector<io::Assignment>& stage,
+                                             const std::vector<std::string>& flags) {
+  std::vector<io::Assignment> all = stage;
+  for (io::Assignment& a : io::command_line_assignments(flags)) all.push_back(std::move(a));
+  return all;
+}
+
 void add_progress_options(CLI::App* cmd, bool& quiet, double& progress_interval, const std::string& interval_help) {
   cmd->add_flag("--quiet", quiet, "No progress lines (warnings and errors are still printed)");
   cmd->add_option("--progress-interval", progress_interval, interval_help)
@@ -36,25 +43,6 @@ void add_progress_options(CLI::App* cmd, bool& quiet, double& progress_interval,
       ->type_name("SECONDS");
 }
 
-namespace {
-std::string recorded_command_line;
-
-std::string shell_quoted(const std::string& a) {
-  if (!a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./=:,+@%") ==
-                        std::string::npos)
-    return a;
-  std::string q = "'";
-  for (char ch : a) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-}  // namespace
-
-void set_command_line(int argc, char** argv) {
-  recorded_command_line.clear();
-  for (int i = 0; i < argc; ++i) recorded_command_line += (i ? " " : "") + shell_quoted(argv[i]);
-}
-
-const std::string& command_line() { return recorded_command_line; }
 
 DirProblem dir_problem(const std::string& dir) {
   std::error_code ec;

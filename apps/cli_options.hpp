@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "io/yaml_reader.hpp"
+
 namespace pb::app {
 
 inline constexpr const char* progress_interval_help =
@@ -16,12 +18,12 @@ void add_out_option(CLI::App* cmd, std::string& out, const std::string& help);
 void add_set_option(CLI::App* cmd, std::vector<std::string>& overrides, const std::string& example);
 void add_threads_option(CLI::App* cmd, int& threads, const std::string& help = "OpenMP threads (default: all)");
 // --quiet and --progress-interval; `interval_help` for a command whose progress is not timed.
+// A stage's settings: the file's `set:` entries, then the --set values.
+std::vector<io::Assignment> stage_then_flags(const std::vector<io::Assignment>& stage,
+                                             const std::vector<std::string>& flags);
+
 void add_progress_options(CLI::App* cmd, bool& quiet, double& progress_interval,
                           const std::string& interval_help = progress_interval_help);
-
-// The command line as typed (arguments shell-quoted where needed), recorded in the summaries.
-void set_command_line(int argc, char** argv);
-const std::string& command_line();
 
 // Tries OUT: creates it if needed, writes and removes a probe file in it, and removes again what
 // it created, so a command that cannot write its results fails before it computes them, and one

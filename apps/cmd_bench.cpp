@@ -29,6 +29,7 @@
 #include "apps/bench_cpus.hpp"
 #include "apps/cli_checks.hpp"
 #include "apps/cli_options.hpp"
+#include "apps/machine_load.hpp"
 #include "apps/command_log.hpp"
 #include "apps/commands.hpp"
 #include "core/fnv1a.hpp"
@@ -36,6 +37,7 @@
 #include "io/input_error.hpp"
 #include "io/job_size.hpp"
 #include "io/version.hpp"
+#include "powder/powder.hpp"
 #include "studies/bed_fill.hpp"
 #include "studies/spreading_geometry.hpp"
 
@@ -57,6 +59,7 @@ struct BenchOptions {
   std::string out;  // --out DIR: DIR/bench.json and DIR/log.txt instead of json_path
   std::string cache_dir;
   bool per_cpu = false;
+  int busy_cores = 0;  // processes that spin beside the timed runs
 };
 
 struct SavedState {
@@ -91,7 +94,7 @@ std::string bed_fingerprint(const studies::SpreadingGeometry& g, const Material&
 }
 
 std::string cache_file(const BenchOptions& o) {
-  const std::string hash = bed_fingerprint(studies::SpreadingGeometry{}, studies::paper_powder());
+  const std::string hash = bed_fingerprint(studies::SpreadingGeometry{}, powder::paper_powder());
   return o.cache_dir + "/settled-" + std::to_string(o.particles) + "-seed" + std::to_string(o.seed) +
          "-dt" + std::to_string(static_cast<long>(std::lround(o.timestep * 1e12))) + "ps-" + hash + ".bin";
 }
@@ -150,7 +153,7 @@ Simulation make_bed(const BenchOptions& o, const studies::SpreadingLayout& layou
   SimulationSettings settings;
   settings.domain = layout.domain;
   settings.timestep = o.timestep;
-  return Simulation({studies::paper_powder()}, layout.walls, settings);
+  return Simulation({powder::paper_powder()}, layout.walls, settings);
 }
 
 SavedState settled_bed(const BenchOptions& o, const studies::SpreadingLayout& layout) {
@@ -423,6 +426,15 @@ void run_bench(BenchOptions o) {
   const auto layout = studies::build_spreading_layout(wide, 0);
   nlohmann::json cases = nlohmann::json::array();
   const nlohmann::json trips_before = o.per_cpu ? round_trips("before") : nlohmann::json();
+  // Another user's jobs: the thread counts are timed as given, beside the count a command would take.
+  const BusyCores busy(o.busy_cores);
+  int command_threads = 0;
+  if (o.busy_cores > 0) {
+    const std::vector<double> fractions = cpu_busy_fractions(0.25);
+    command_threads = free_thread_count(0, static_cast<int>(allowed_cpus().size()), fractions);
+    std::printf("bench: %d busy process(es) beside the runs; a command would run on %d thread(s) here\n",
+                o.busy_cores, command_threads);
+  }
   std::printf("%-12s %8s %9s %8s %10s %16s %10s %8s %16s\n", "case", "threads", "particles", "steps",
               "wall_s", "particle_steps/s", "contacts/p", "bytes/p", "final state");
   for (bool blade : {false, true}) {
@@ -441,12 +453,15 @@ void run_bench(BenchOptions o) {
                         {"replicas_along_width", o.replicas},
                         {"version", version()},
                         {"git_revision", git_revision()},
+                        {"command_line", command_line()},
+                        {"written_at", utc_time_now()},
                         {"compiler_flags", POWDERBED_COMPILE_FLAGS},
                         {"cpu", cpu_model()},
                         {"load_average_1min_at_end", load_average()},
                         {"peak_rss_bytes", peak_rss_bytes()},
                         {"cases", cases}};
   if (o.per_cpu) doc["cpu_round_trip_ns"] = {{"before", trips_before}, {"after", trips_after}};
+  if (o.busy_cores > 0) doc["busy_cores"] = {{"processes", o.busy_cores}, {"threads_a_command_takes", command_threads}};
   std::printf("peak resident memory %.1f MiB\n", peak_rss_bytes() / (1024.0 * 1024.0));
   if (!o.json_path.empty()) {
     const fs::path p(o.json_path);
@@ -523,6 +538,12 @@ void add_bench_command(CLI::App& app) {
                 "Also time one thread pinned to each CPU, judge the thread counts against the sum "
                 "of those cores' own rates, and measure the cache-line round trip between the CPUs "
                 "(the cores of a shared VM can differ, and so can their distance)");
+  cmd->add_option("--busy-cores", opts->busy_cores,
+                  "Processes that spin beside the timed runs, as another user's jobs would; also prints the "
+                  "thread count a command would take on the cores left free")
+      ->check(count_in(0, std::max<int>(1, static_cast<int>(allowed_cpus().size())) - 1,
+                       "at least one CPU of the process's mask must stay free"))
+      ->capture_default_str();
   cmd->add_option("--cache", opts->cache_dir, "Folder for the cached settled bed (default: beside the executable)");
   cmd->callback([opts] { run_bench(*opts); });
 }

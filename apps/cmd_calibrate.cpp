@@ -14,11 +14,13 @@
 #include "apps/calibrate_command.hpp"
 #include "apps/cli_checks.hpp"
 #include "apps/cli_options.hpp"
+#include "apps/machine_load.hpp"
 #include "apps/command_log.hpp"
 #include "io/yaml_reader.hpp"
 #include "calibration/calibrate_config.hpp"
 #include "io/input_error.hpp"
 #include "io/json_writer.hpp"
+#include "io/version.hpp"
 #include "parallel/mpi_world.hpp"
 
 namespace fs = std::filesystem;
@@ -49,10 +51,10 @@ void print_evaluation_line(const calibration::CalibrateSettings& s, const calibr
 }  // namespace
 
 void run_calibrate(const CalibrateOptions& o) {
-  calibration::CalibrateConfig c = calibration::load_calibrate_config(o.config, o.overrides);
+  calibration::CalibrateConfig c = calibration::load_calibrate_config(o.config, stage_then_flags(o.stage_settings, o.overrides));
   check_output_dir(o.out);
   start_command_log(o.out, o.progress_interval);
-  if (o.threads > 0) c.settings.threads = o.threads;
+  c.settings.threads = threads_to_use(o.threads > 0 ? o.threads : c.settings.threads);
   if (o.parallel > 0) c.settings.parallel_evaluations = o.parallel;
   fs::create_directories(o.out);
   const parallel::World world = parallel::world();
@@ -73,8 +75,7 @@ void run_calibrate(const CalibrateOptions& o) {
   nlohmann::json j = calibration::calibration_summary(c.settings, r);
   j["mpi_ranks"] = world.size;
   j["config_file"] = o.config;
-  j["command_line"] = command_line();
-  j["overrides"] = o.overrides;
+  j["overrides"] = io::assignment_texts(stage_then_flags(o.stage_settings, o.overrides));
   j["config"] = c.resolved_yaml;
   // The experiments as they ran (their files after the calibration's `set:` overrides).
   j["experiments"] = {{"repose", {{"file", c.repose.file}, {"config", c.repose.resolved_yaml}}},

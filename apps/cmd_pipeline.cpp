@@ -40,9 +40,9 @@ void route_overrides(const std::vector<std::string>& overrides, PipelineConfig& 
     const std::size_t dot = o.find('.');
     const std::string stage = dot == std::string::npos ? "" : o.substr(0, dot);
     if (stage == "calibration")
-      p.calibration_overrides.push_back(o.substr(dot + 1));
+      p.calibration_settings.push_back({o.substr(dot + 1), "", 0});
     else if (stage == "spreading")
-      p.spreading_overrides.push_back(o.substr(dot + 1));
+      p.spreading_settings.push_back({o.substr(dot + 1), "", 0});
     else
       throw io::InputError(io::Location{"--set", o.substr(0, o.find('=')), 0, true},
                            "a key of a stage: calibration.KEY=VALUE or spreading.KEY=VALUE", "'" + o + "'");
@@ -59,17 +59,9 @@ std::string stage_file(const io::MapReader& m, const std::string& pipeline_file,
   return p.string();
 }
 
-std::vector<std::string> stage_overrides(const io::MapReader& m) {
-  std::vector<std::string> out;
-  if (!m.has("set")) return out;
-  const YAML::Node n = m.value("set");
-  if (!n.IsSequence()) throw m.error("set", "a list of KEY=VALUE", io::describe_node(n));
-  for (std::size_t i = 0; i < n.size(); ++i) {
-    if (!n[i].IsScalar() || n[i].Scalar().find('=') == std::string::npos)
-      throw m.error("set", "a list of KEY=VALUE", "element " + std::to_string(i) + ": " + io::describe_node(n[i]));
-    out.push_back(n[i].Scalar());
-  }
-  return out;
+std::vector<io::Assignment> stage_overrides(const io::MapReader& m) {
+  if (!m.has("set")) return {};
+  return io::set_list(m.value("set"), m.location("set"));
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
@@ -85,8 +77,8 @@ void run_pipeline(const PipelineOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   nlohmann::json record = {{"config_file", o.config},
                            {"command_line", command_line()},
-                           {"calibration", {{"file", p.calibration_file}, {"set", p.calibration_overrides}}},
-                           {"spreading", {{"file", p.spreading_file}, {"set", p.spreading_overrides}}},
+                           {"calibration", {{"file", p.calibration_file}, {"set", io::assignment_texts(p.calibration_settings)}}},
+                           {"spreading", {{"file", p.spreading_file}, {"set", io::assignment_texts(p.spreading_settings)}}},
                            {"powderbed_version", version()},
                            {"git_revision", git_revision()}};
 
@@ -96,7 +88,7 @@ void run_pipeline(const PipelineOptions& o) {
   CalibrateOptions c;
   c.config = p.calibration_file;
   c.out = (out / "calibration").string();
-  c.overrides = p.calibration_overrides;
+  c.stage_settings = p.calibration_settings;
   c.threads = o.threads;
   c.quiet = o.quiet;
   c.progress_interval = o.progress_interval;
@@ -110,7 +102,7 @@ void run_pipeline(const PipelineOptions& o) {
   SpreadOptions s;
   s.config = p.spreading_file;
   s.out = (out / "spreading").string();
-  s.overrides = p.spreading_overrides;
+  s.stage_settings = p.spreading_settings;
   s.calibration = c.out;
   s.threads = o.threads;
   s.quiet = o.quiet;
@@ -121,11 +113,13 @@ void run_pipeline(const PipelineOptions& o) {
   std::fflush(stdout);
   std::fprintf(stderr, "powderbed: pipeline: 3/3 report -> %s\n", (out / "report").string().c_str());
   const auto report_start = std::chrono::steady_clock::now();
+  record["written_at"] = utc_time_now();
   io::write_json_file((out / "pipeline.json").string(), record);  // the report reads it
   const int code = run_report(out.string());
   if (code != 0) throw std::runtime_error("the report script failed (exit code " + std::to_string(code) + ")");
   record["report_wall_time_s"] = seconds_since(report_start);
   record["wall_time_s"] = seconds_since(start);
+  record["written_at"] = utc_time_now();
   io::write_json_file((out / "pipeline.json").string(), record);
   std::printf("powderbed pipeline: done in %.0f s\n  report     %s\n", seconds_since(start),
               (out / "report" / "index.html").string().c_str());
@@ -144,14 +138,14 @@ PipelineConfig load_pipeline_config(const std::string& path, const std::vector<s
   PipelineConfig p;
   p.file = path;
   p.calibration_file = stage_file(cal, path, "calibration");
-  p.calibration_overrides = stage_overrides(cal);
+  p.calibration_settings = stage_overrides(cal);
   p.spreading_file = stage_file(spr, path, "spreading study");
-  p.spreading_overrides = stage_overrides(spr);
+  p.spreading_settings = stage_overrides(spr);
   route_overrides(overrides, p);
   // Check both configs now, so that a mistake in the spreading file does not surface after a
   // calibration of hours. The fitted parameters are applied later; here the file's own values stand.
-  calibration::load_calibrate_config(p.calibration_file, p.calibration_overrides);
-  studies::load_spread_config(p.spreading_file, p.spreading_overrides);
+  calibration::load_calibrate_config(p.calibration_file, p.calibration_settings);
+  studies::load_spread_config(p.spreading_file, p.spreading_settings);
   return p;
 }
 

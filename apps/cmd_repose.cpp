@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_options.hpp"
+#include "apps/machine_load.hpp"
 #include "apps/command_log.hpp"
 #include "apps/calibration_commands.hpp"
 #include "calibration/config.hpp"
@@ -86,15 +87,16 @@ nlohmann::json make_summary(const ReposeOptions& o, const calibration::ReposeCon
   j["state_file"] = "final.h5";
   j["config"] = c.resolved_yaml;
   j["command_line"] = command_line();
+  j["written_at"] = utc_time_now();
   return j;
 }
 
 void run(const ReposeOptions& o) {
-  const calibration::ReposeConfig c = calibration::load_repose_config(o.config, o.overrides);
+  const calibration::ReposeConfig c = calibration::load_repose_config(o.config, io::command_line_assignments(o.overrides));
   check_output_dir(o.out);
   start_command_log(o.out, o.progress_interval);
   fs::create_directories(o.out);  // now, so that DIR/log.txt follows the experiment as it runs
-  if (o.threads > 0) omp_set_num_threads(o.threads);
+  omp_set_num_threads(threads_to_use(o.threads));
   const std::size_t count = calibration::repose_particle_count(c.powder, c.setup);
   if (!o.quiet)
     std::fprintf(stderr, "powderbed: repose: %zu particles over a %.4g mm base, seed %llu, %d thread(s)\n", count,

@@ -16,6 +16,7 @@
 
 #include "apps/cli_checks.hpp"
 #include "apps/cli_options.hpp"
+#include "apps/machine_load.hpp"
 #include "apps/command_log.hpp"
 #include "apps/commands.hpp"
 #include "io/checkpoint_file.hpp"
@@ -149,6 +150,7 @@ nlohmann::json make_summary(const RunOptions& opts, const io::SceneConfig& scene
   j["xdmf_file"] = "final.xmf";
   j["config"] = scene.resolved_yaml;
   j["command_line"] = command_line();
+  j["written_at"] = utc_time_now();
   return j;
 }
 
@@ -254,7 +256,7 @@ void run_scene(const RunOptions& opts) {
     print_report(io::read_json_file((out / "summary.json").string()), out);
     return;
   }
-  if (opts.threads > 0) omp_set_num_threads(opts.threads);
+  omp_set_num_threads(threads_to_use(opts.threads));
   std::unique_ptr<Simulation> sim = io::build_simulation(scene);
   io::SnapshotRecorder snaps(scene.output.snapshot_interval);
   RunStats stats;

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_options.hpp"
+#include "apps/machine_load.hpp"
 #include "apps/command_log.hpp"
 #include "apps/calibration_commands.hpp"
 #include "calibration/config.hpp"
@@ -107,15 +108,16 @@ nlohmann::json make_summary(const SlipOptions& o, const calibration::SlipConfig&
   j["settled_state_file"] = "settled.h5";
   j["config"] = c.resolved_yaml;
   j["command_line"] = command_line();
+  j["written_at"] = utc_time_now();
   return j;
 }
 
 void run(const SlipOptions& o) {
-  const calibration::SlipConfig c = calibration::load_slip_config(o.config, o.overrides);
+  const calibration::SlipConfig c = calibration::load_slip_config(o.config, io::command_line_assignments(o.overrides));
   check_output_dir(o.out);
   start_command_log(o.out, o.progress_interval);
   fs::create_directories(o.out);  // now, so that DIR/log.txt follows the experiment as it runs
-  if (o.threads > 0) omp_set_num_threads(o.threads);
+  omp_set_num_threads(threads_to_use(o.threads));
   if (!o.quiet)
     std::fprintf(stderr, "powderbed: slip: %zu particles, %.3g mean diameters thick, seed %llu, %d thread(s)\n",
                  calibration::slip_particle_count(c.powder, c.setup), c.setup.layer.thickness_diameters,

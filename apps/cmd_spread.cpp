@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "apps/cli_options.hpp"
+#include "apps/machine_load.hpp"
 #include "apps/cli_checks.hpp"
 #include "apps/command_log.hpp"
 #include "apps/spread_command.hpp"
@@ -71,7 +72,7 @@ void check_study_dir(const SpreadOptions& opts) {
 
 void run_spread(const SpreadOptions& opts) {
   const studies::SpreadConfig config =
-      studies::load_spread_config(opts.config, opts.overrides, opts.calibration);
+      studies::load_spread_config(opts.config, stage_then_flags(opts.stage_settings, opts.overrides), opts.calibration);
   check_study_dir(opts);
   start_command_log(opts.out, opts.progress_interval);  // before the warnings, which it must hold
   if (!config.timestep.warning.empty())
@@ -90,7 +91,7 @@ void run_spread(const SpreadOptions& opts) {
   fs::create_directories(opts.out);
   studies::SweepOptions so;
   so.out_dir = opts.out;
-  so.threads = opts.threads;
+  so.threads = threads_to_use(opts.threads);
   so.jobs = opts.jobs;
   so.quiet = opts.quiet;
   so.progress_interval_s = opts.progress_interval;

@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
   pb::app::add_report_command(app);
   pb::app::add_run_command(app);
   pb::app::add_bench_command(app);
-  pb::app::set_command_line(argc, argv);
+  pb::set_command_line(argc, argv);
   const int code = run_command(app, argc, argv);
   pb::app::finish_command_log(code);  // after the error line, which DIR/log.txt holds too
   return code;

@@ -13,12 +13,15 @@
 #include <string>
 #include <vector>
 
+#include "io/yaml_reader.hpp"
+
 namespace pb::app {
 
 struct PipelineConfig {
   std::string file;
   std::string calibration_file, spreading_file;  // resolved paths
-  std::vector<std::string> calibration_overrides, spreading_overrides;
+  // Each stage's settings: its `set:` entries (blamed at their lines), then the --set values.
+  std::vector<io::Assignment> calibration_settings, spreading_settings;
 };
 
 // Reads FILE.yaml and checks it and the two configs it names (InputError: one line, exit 2).

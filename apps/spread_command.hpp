@@ -4,12 +4,17 @@
 #include <string>
 #include <vector>
 
+#include "io/yaml_reader.hpp"
+
 namespace pb::app {
 
 struct SpreadOptions {
   std::string config;
   std::string out;
-  std::vector<std::string> overrides;
+  std::vector<std::string> overrides;  // --set
+  // Entries of a pipeline file's `set:` list for this stage, applied before `overrides`; their
+  // errors name the pipeline file and line.
+  std::vector<io::Assignment> stage_settings;
   std::string calibration;  // a calibration result folder, or ""
   int threads = 0;
   int jobs = 0;

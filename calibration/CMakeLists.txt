@@ -1,9 +1,9 @@
 # Virtual calibration experiments: angle of repose (cloud method) and slipping angle (tilted plate),
 # and their YAML configs (config.cpp, through io's validated reader).
 add_library(powderbed_calibration
-  powder.cpp cloud.cpp repose_extractor.cpp repose.cpp slip.cpp slip_onset.cpp config.cpp)
+  cloud.cpp repose.cpp slip.cpp slip_onset.cpp config.cpp)
 target_include_directories(powderbed_calibration PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(powderbed_calibration PUBLIC powderbed_core powderbed_studies powderbed_io)
+target_link_libraries(powderbed_calibration PUBLIC powderbed_powder powderbed_io)
 
 # Calibration search: grid, NLopt, surrogate and Newton strategies over the experiments above.
 target_sources(powderbed_calibration PRIVATE

@@ -47,16 +47,10 @@ std::string experiment_path(const MapReader& m, const std::string& base_file) {
   return f;
 }
 
-std::vector<std::string> overrides_of(const MapReader& m) {
-  std::vector<std::string> out;
-  if (!m.has("set")) return out;
-  const YAML::Node n = m.value("set");
-  if (!n.IsSequence()) throw m.error("set", "a list of KEY=VALUE", io::describe_node(n));
-  for (const auto& v : n) {
-    if (!v.IsScalar()) throw m.error("set", "a list of KEY=VALUE strings", io::describe_node(v));
-    out.push_back(v.Scalar());
-  }
-  return out;
+// The experiment's `set:` list, each entry blamed at its own line of the calibration file.
+std::vector<io::Assignment> overrides_of(const MapReader& m) {
+  if (!m.has("set")) return {};
+  return io::set_list(m.value("set"), m.location("set"));
 }
 
 // A target left out is the paper's angle; the user is told so (`notices`), never silently.
@@ -198,13 +192,13 @@ CalibrateConfig parse_calibrate_config(const io::YamlDocument& doc) {
   return c;
 }
 
-CalibrateConfig load_calibrate_config(const std::string& path, const std::vector<std::string>& overrides) {
+CalibrateConfig load_calibrate_config(const std::string& path, const std::vector<io::Assignment>& settings) {
   io::YamlDocument doc = io::load_yaml_file(path);
-  io::apply_overrides(doc, overrides);
+  io::apply_overrides(doc, settings);
   return parse_calibrate_config(doc);
 }
 
-void set_material_parameter(PowderSpec& spec, const std::string& wall_material, const std::string& name,
+void set_material_parameter(powder::PowderSpec& spec, const std::string& wall_material, const std::string& name,
                             double value) {
   const bool wall = wall_material == spec.powder.name;
   auto set = [&](Material& m) {
@@ -230,7 +224,7 @@ std::string describe_point(const CalibrateSettings& s, const std::vector<double>
 
 AnglesFn make_experiment_angles(const CalibrateConfig& c) {
   return [c](const std::vector<double>& x, std::uint64_t seed) -> std::array<double, 2> {
-    PowderSpec rp = c.repose.powder, sp = c.slip.powder;
+    powder::PowderSpec rp = c.repose.powder, sp = c.slip.powder;
     for (const auto& f : c.settings.fixed) {
       set_material_parameter(rp, c.repose.wall_material_name, f.name, f.value);
       set_material_parameter(sp, c.slip.wall_material_name, f.name, f.value);

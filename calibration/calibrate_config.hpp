@@ -33,10 +33,10 @@ struct CalibrateConfig {
 };
 
 CalibrateConfig parse_calibrate_config(const io::YamlDocument& doc);
-CalibrateConfig load_calibrate_config(const std::string& path, const std::vector<std::string>& overrides = {});
+CalibrateConfig load_calibrate_config(const std::string& path, const std::vector<io::Assignment>& settings = {});
 
 // Sets the material parameter `name` (canonical, e.g. sliding_friction) on the powder (and wall).
-void set_material_parameter(PowderSpec& spec, const std::string& wall_material, const std::string& name,
+void set_material_parameter(powder::PowderSpec& spec, const std::string& wall_material, const std::string& name,
                             double value);
 // The real experiments: (x, seed) -> {run_repose angle, run_slip angle}. An angle of repose the
 // five-point reading cannot measure (a pile too flat or too small) is NaN, and why goes to stderr.

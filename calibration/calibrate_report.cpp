@@ -55,6 +55,8 @@ nlohmann::json calibration_summary(const CalibrateSettings& s, const CalibrateRe
   j["experiment_hash"] = s.experiment_hash;
   j["powderbed_version"] = version();
   j["git_revision"] = git_revision();
+  j["command_line"] = command_line();
+  j["written_at"] = utc_time_now();
   return j;
 }
 

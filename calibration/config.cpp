@@ -35,7 +35,7 @@ Material read_material(const std::string& name, const MapReader& m) {
 
 struct Common {
   std::vector<std::pair<std::string, Material>> materials;
-  PowderSpec powder;
+  powder::PowderSpec powder;
   std::uint64_t seed = 1;
 
   const Material& find(const MapReader& reader, const std::string& key) const {
@@ -86,7 +86,7 @@ Common read_common(const MapReader& root, const MapReader& wall_reader, std::str
   c.powder.timestep = given ? value : 0.0;
   c.powder.timestep_rayleigh_fraction = given ? 0.0 : value;
   try {
-    resolve_timestep(c.powder);
+    powder::resolve_timestep(c.powder);
   } catch (const std::invalid_argument& e) {
     throw root.error(key, e.what());
   }
@@ -167,7 +167,7 @@ ReposeConfig parse_repose_config(const io::YamlDocument& doc) {
       else
         throw m.error("angle", "one of five_point, height", reading);
     }
-    ReposeExtractorOptions& e = s.extractor;
+    powder::ReposeExtractorOptions& e = s.extractor;
     e.directions = static_cast<int>(m.has("directions") ? m.integer("directions", 1, 360) : e.directions);
     e.first_direction_deg = m.number_or("first_direction_deg", e.first_direction_deg);
     e.strip_half_width = m.number_or("strip_half_width", e.strip_half_width, Range::non_negative());
@@ -192,9 +192,9 @@ ReposeConfig parse_repose_config(const io::YamlDocument& doc) {
   return out;
 }
 
-ReposeConfig load_repose_config(const std::string& path, const std::vector<std::string>& overrides) {
+ReposeConfig load_repose_config(const std::string& path, const std::vector<io::Assignment>& settings) {
   io::YamlDocument doc = io::load_yaml_file(path);
-  io::apply_overrides(doc, overrides);
+  io::apply_overrides(doc, settings);
   return parse_repose_config(doc);
 }
 
@@ -300,9 +300,9 @@ SlipConfig parse_slip_config(const io::YamlDocument& doc) {
   return out;
 }
 
-SlipConfig load_slip_config(const std::string& path, const std::vector<std::string>& overrides) {
+SlipConfig load_slip_config(const std::string& path, const std::vector<io::Assignment>& settings) {
   io::YamlDocument doc = io::load_yaml_file(path);
-  io::apply_overrides(doc, overrides);
+  io::apply_overrides(doc, settings);
   return parse_slip_config(doc);
 }
 

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/powder.hpp"
+#include "powder/powder.hpp"
 #include "calibration/repose.hpp"
 #include "calibration/slip.hpp"
 #include "io/yaml_reader.hpp"
@@ -28,7 +28,7 @@ namespace pb::calibration {
 struct ReposeConfig {
   std::string file;
   std::string resolved_yaml;  // after --set overrides
-  PowderSpec powder;
+  powder::PowderSpec powder;
   ReposeSetup setup;
   std::uint64_t seed = 1;
   std::string wall_material_name;
@@ -37,15 +37,16 @@ struct ReposeConfig {
 struct SlipConfig {
   std::string file;
   std::string resolved_yaml;
-  PowderSpec powder;
+  powder::PowderSpec powder;
   SlipSetup setup;
   std::uint64_t seed = 1;
   std::string wall_material_name;
 };
 
 ReposeConfig parse_repose_config(const io::YamlDocument& doc);
-ReposeConfig load_repose_config(const std::string& path, const std::vector<std::string>& overrides = {});
+// settings: --set values, or the entries of a calibration file's `set:` list (errors name that file).
+ReposeConfig load_repose_config(const std::string& path, const std::vector<io::Assignment>& settings = {});
 SlipConfig parse_slip_config(const io::YamlDocument& doc);
-SlipConfig load_slip_config(const std::string& path, const std::vector<std::string>& overrides = {});
+SlipConfig load_slip_config(const std::string& path, const std::vector<io::Assignment>& settings = {});
 
 }  // namespace pb::calibration

@@ -55,7 +55,7 @@ void validate(const ReposeSetup& s) {
 
 namespace {
 
-AxisymmetricRegion cloud_region(const PowderSpec& powder, const ReposeSetup& s, std::size_t count) {
+AxisymmetricRegion cloud_region(const powder::PowderSpec& powder, const ReposeSetup& s, std::size_t count) {
   AxisymmetricRegion g;
   g.shape = s.cloud.shape == ReposeCloud::Shape::cone ? AxisymmetricRegion::Shape::cone
                                                       : AxisymmetricRegion::Shape::cylinder;
@@ -69,7 +69,7 @@ AxisymmetricRegion cloud_region(const PowderSpec& powder, const ReposeSetup& s, 
 
 }  // namespace
 
-ReposeAngle measure_pile(const Simulation& sim, double R, const ReposeExtractorOptions& options,
+powder::ReposeAngle measure_pile(const Simulation& sim, double R, const powder::ReposeExtractorOptions& options,
                          std::size_t* pile_particles) {
   std::vector<Vec3> x;
   std::vector<double> r;
@@ -80,13 +80,13 @@ ReposeAngle measure_pile(const Simulation& sim, double R, const ReposeExtractorO
       r.push_back(P.radius[i]);
     }
   if (pile_particles) *pile_particles = x.size();
-  ReposeExtractorOptions ex = options;
+  powder::ReposeExtractorOptions ex = options;
   ex.axis = Vec3::Zero();
   ex.base_height = 0.0;
-  return extract_repose_angle(x, r, ex);
+  return powder::extract_repose_angle(x, r, ex);
 }
 
-std::size_t repose_particle_count(const PowderSpec& powder, const ReposeSetup& s) {
+std::size_t repose_particle_count(const powder::PowderSpec& powder, const ReposeSetup& s) {
   if (s.cloud.particle_count > 0) return s.cloud.particle_count;
   const double R = 0.5 * s.base_diameter;
   const double column = std::numbers::pi * R * R * R * std::tan(s.cloud.angle_deg * degree);
@@ -94,7 +94,7 @@ std::size_t repose_particle_count(const PowderSpec& powder, const ReposeSetup& s
   return static_cast<std::size_t>(std::lround(s.cloud.bulk_packing * volume / powder.mean_volume()));
 }
 
-ReposeResult run_repose(const PowderSpec& powder, const ReposeSetup& setup, std::uint64_t seed,
+ReposeResult run_repose(const powder::PowderSpec& powder, const ReposeSetup& setup, std::uint64_t seed,
                         const ProgressFn& progress) {
   const auto wall_start = std::chrono::steady_clock::now();
   powder.validate();
@@ -102,7 +102,7 @@ ReposeResult run_repose(const PowderSpec& powder, const ReposeSetup& setup, std:
   ReposeResult out;
   out.seed = seed;
   std::string dt_warning;
-  const double dt = resolve_timestep(powder, &dt_warning);
+  const double dt = powder::resolve_timestep(powder, &dt_warning);
   if (!dt_warning.empty()) out.warnings.push_back(dt_warning);
 
   const double R = 0.5 * setup.base_diameter;

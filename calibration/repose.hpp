@@ -2,15 +2,15 @@
 // Virtual angle-of-repose experiment by the cloud method (paper section 3): a loose cloud of the
 // powder above a round base (a disk wall of the wall material), settled until at rest; particles
 // that fall past the base's edge leave the domain and are removed. The angle is read from the
-// particles by extract_repose_angle (four directions, five points each).
+// particles by powder::extract_repose_angle (four directions, five points each).
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "calibration/powder.hpp"
-#include "calibration/repose_extractor.hpp"
+#include "powder/powder.hpp"
+#include "powder/repose_extractor.hpp"
 #include "core/simulation.hpp"
 
 namespace pb::calibration {
@@ -59,7 +59,7 @@ struct ReposeSetup {
   enum class AngleReading { five_point, height } angle_reading = AngleReading::five_point;
   ReposeCloud cloud;
   SettleSpec settle;
-  ReposeExtractorOptions extractor;  // axis and base height are set by the experiment
+  powder::ReposeExtractorOptions extractor;  // axis and base height are set by the experiment
 };
 
 struct ReposeResult {
@@ -68,7 +68,7 @@ struct ReposeResult {
   std::vector<double> angle_per_direction_deg;
   double height_angle_deg = 0.0;  // atan(apex height / base radius), the lab's eq. (9)
   double apex_height = 0.0;       // m
-  ReposeAngle extraction;         // the full extractor output
+  powder::ReposeAngle extraction;         // the full extractor output
   bool angle_valid = false;
   std::size_t particles_inserted = 0;
   std::size_t particles = 0;  // on the base at the end
@@ -87,12 +87,12 @@ struct ReposeResult {
 };
 
 // The angle of the pile in `sim` (base: a disk of `base_radius` at z = 0 centred on the z axis):
-// the particles whose centre is above the base surface, through extract_repose_angle.
-ReposeAngle measure_pile(const Simulation& sim, double base_radius, const ReposeExtractorOptions& options,
+// the particles whose centre is above the base surface, through powder::extract_repose_angle.
+powder::ReposeAngle measure_pile(const Simulation& sim, double base_radius, const powder::ReposeExtractorOptions& options,
                          std::size_t* pile_particles = nullptr);
 
 // Number of particles and the cloud region for a setup (what run_repose inserts).
-std::size_t repose_particle_count(const PowderSpec& powder, const ReposeSetup& setup);
+std::size_t repose_particle_count(const powder::PowderSpec& powder, const ReposeSetup& setup);
 
 // Throws std::invalid_argument on an inconsistent setup (message names the field).
 void validate(const ReposeSetup& setup);
@@ -100,7 +100,7 @@ void validate(const ReposeSetup& setup);
 // Deterministic for a given (powder, setup, seed) and any thread count: the cloud depends only on
 // the seed, the distribution and the geometry (not on the materials), so a calibration sees
 // common random numbers. Throws BlowUpError if the run blows up.
-ReposeResult run_repose(const PowderSpec& powder, const ReposeSetup& setup, std::uint64_t seed,
+ReposeResult run_repose(const powder::PowderSpec& powder, const ReposeSetup& setup, std::uint64_t seed,
                         const ProgressFn& progress = {});
 
 }  // namespace pb::calibration

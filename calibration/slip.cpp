@@ -14,7 +14,7 @@ const char* to_string(PlateSurface surface) {
   return surface == PlateSurface::smooth ? "smooth" : "glued_layer";
 }
 
-std::size_t slip_particle_count(const PowderSpec& powder, const SlipSetup& s) {
+std::size_t slip_particle_count(const powder::PowderSpec& powder, const SlipSetup& s) {
   const double d = powder.mean_diameter();
   const double volume = s.layer.thickness_diameters * s.layer.length_diameters * s.layer.width_diameters * d * d * d;
   return static_cast<std::size_t>(std::lround(s.layer.bulk_packing * volume / powder.mean_volume()));
@@ -120,7 +120,7 @@ void measure_creep_onset(const Simulation& settled, const SlipSetup& setup, doub
 
 }  // namespace
 
-SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint64_t seed,
+SlipResult run_slip(const powder::PowderSpec& powder, const SlipSetup& setup, std::uint64_t seed,
                     const ProgressFn& progress) {
   const auto wall_start = std::chrono::steady_clock::now();
   powder.validate();
@@ -128,7 +128,7 @@ SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint6
   SlipResult out;
   out.seed = seed;
   std::string dt_warning;
-  const double dt = resolve_timestep(powder, &dt_warning);
+  const double dt = powder::resolve_timestep(powder, &dt_warning);
   if (!dt_warning.empty()) out.warnings.push_back(dt_warning);
   out.timestep = dt;
 

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/powder.hpp"
+#include "powder/powder.hpp"
 #include "calibration/repose.hpp"
 #include "core/simulation.hpp"
 
@@ -147,12 +147,12 @@ struct SlipResult {
   std::shared_ptr<Simulation> final_state;    // at the end of the ramp
 };
 
-std::size_t slip_particle_count(const PowderSpec& powder, const SlipSetup& setup);
+std::size_t slip_particle_count(const powder::PowderSpec& powder, const SlipSetup& setup);
 void validate(const SlipSetup& setup);
 
 // Deterministic for a given (powder, setup, seed) and any thread count; the layer's cloud depends
 // only on the seed, the distribution and the geometry.
-SlipResult run_slip(const PowderSpec& powder, const SlipSetup& setup, std::uint64_t seed,
+SlipResult run_slip(const powder::PowderSpec& powder, const SlipSetup& setup, std::uint64_t seed,
                     const ProgressFn& progress = {});
 
 // One creep-onset trial from a settled layer: tilt to angle_deg and hold.

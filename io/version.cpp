@@ -1,5 +1,7 @@
 #include "io/version.hpp"
 
+#include <ctime>
+
 #include "git_revision.h"  // generated at build time: POWDERBED_GIT_REVISION_STRING
 
 #ifndef POWDERBED_VERSION_STRING
@@ -13,5 +15,34 @@ namespace pb {
 
 const char* version() { return POWDERBED_VERSION_STRING; }
 const char* git_revision() { return POWDERBED_GIT_REVISION_STRING; }
+
+namespace {
+std::string recorded_command_line;
+
+std::string shell_quoted(const std::string& a) {
+  if (!a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./=:,+@%") ==
+                        std::string::npos)
+    return a;
+  std::string q = "'";
+  for (char ch : a) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+}  // namespace
+
+void set_command_line(int argc, char** argv) {
+  recorded_command_line.clear();
+  for (int i = 0; i < argc; ++i) recorded_command_line += (i ? " " : "") + shell_quoted(argv[i]);
+}
+
+const std::string& command_line() { return recorded_command_line; }
+
+std::string utc_time_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm t{};
+  gmtime_r(&now, &t);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &t);
+  return text;
+}
 
 }  // namespace pb

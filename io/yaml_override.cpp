@@ -122,12 +122,13 @@ YAML::Node existing_value(const YAML::Node& root, const std::string& key) {
   return node;
 }
 
-std::string apply_override(YAML::Node& root, const std::string& assignment, const std::string& file) {
+std::string apply_override(YAML::Node& root, const std::string& assignment, const std::string& file, int line) {
   const auto eq = assignment.find('=');
   const std::string key = trim(assignment.substr(0, eq == std::string::npos ? 0 : eq));
-  Location where{file, key, 0, true};
+  Location where{file, key, line, line == 0};
   if (eq == std::string::npos || key.empty())
-    throw InputError(Location{file, "", 0, false}, "--set KEY=VALUE", "'" + assignment + "'");
+    throw InputError(Location{file, "", line, false}, line == 0 ? "--set KEY=VALUE" : "an entry KEY=VALUE",
+                     "'" + assignment + "'");
   const std::string text = assignment.substr(eq + 1);
   if (trim(text).empty()) throw InputError(where, "a value after '='", "nothing");
   YAML::Node value;
@@ -136,12 +137,49 @@ std::string apply_override(YAML::Node& root, const std::string& assignment, cons
   } catch (const YAML::Exception& e) {
     throw InputError(where, "a YAML value", "'" + text + "' (" + e.msg + ")");
   }
-  return set_value(root, key, value, file, 0);
+  return set_value(root, key, value, file, line);
+}
+
+std::vector<Assignment> command_line_assignments(const std::vector<std::string>& texts) {
+  std::vector<Assignment> out;
+  for (const std::string& t : texts) out.push_back({t, "", 0});
+  return out;
+}
+
+std::vector<Assignment> set_list(const YAML::Node& node, const Location& where) {
+  if (!node.IsSequence()) throw InputError(where, "a list of KEY=VALUE", describe_node(node));
+  std::vector<Assignment> out;
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const YAML::Node entry = node[i];
+    Location at = where;
+    at.key += "[" + std::to_string(i) + "]";
+    if (!where.from_override && entry.Mark().line >= 0) at.line = entry.Mark().line + 1;
+    if (!entry.IsScalar() || entry.Scalar().find('=') == std::string::npos)
+      throw InputError(at, "a KEY=VALUE string", describe_node(entry));
+    if (where.from_override)
+      out.push_back({entry.Scalar(), "", 0});
+    else
+      out.push_back({entry.Scalar(), at.file, at.line});
+  }
+  return out;
+}
+
+std::vector<std::string> assignment_texts(const std::vector<Assignment>& assignments) {
+  std::vector<std::string> out;
+  for (const Assignment& a : assignments) out.push_back(a.text);
+  return out;
 }
 
 void apply_overrides(YamlDocument& doc, const std::vector<std::string>& assignments) {
-  for (const std::string& a : assignments) {
-    doc.overrides.push_back({apply_override(doc.root, a, doc.file), ""});
+  apply_overrides(doc, command_line_assignments(assignments));
+}
+
+void apply_overrides(YamlDocument& doc, const std::vector<Assignment>& assignments) {
+  for (const Assignment& a : assignments) {
+    if (a.file.empty())
+      doc.overrides.push_back({apply_override(doc.root, a.text, doc.file), "", 0});
+    else
+      doc.overrides.push_back({apply_override(doc.root, a.text, a.file, a.line), a.file, a.line});
   }
 }
 

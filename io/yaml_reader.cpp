@@ -19,8 +19,11 @@ namespace {
 // defined twice would silently be the first. Every map of the document is checked, naming both
 // lines. Aliases can make a document refer to itself (`&a [*a]`) or expand exponentially (a
 // "billion laughs"): the walk is bounded in depth and in nodes, far above any config's size.
+// yaml-cpp also takes a quoted value that is never closed to the end of the file without an error,
+// so the rest of the file would vanish into one string: every quoted scalar is checked in `text`.
 struct DuplicateKeyWalk {
   std::string file;
+  const std::string& text;
   std::size_t nodes = 0;
   static constexpr int max_depth = 64;
   static constexpr std::size_t max_nodes = 1000000;
@@ -32,6 +35,7 @@ struct DuplicateKeyWalk {
                            std::to_string(max_nodes) + " values",
                        depth > max_depth ? "values nested deeper than " + std::to_string(max_depth) + " levels"
                                          : "more values than that");
+    if (node.IsScalar()) check_closed(node, path);
     if (node.IsSequence()) {
       for (std::size_t i = 0; i < node.size(); ++i) walk(node[i], path + "[" + std::to_string(i) + "]", depth + 1);
       return;
@@ -43,12 +47,35 @@ struct DuplicateKeyWalk {
       const std::string name = it->first.Scalar();
       const std::string child = path.empty() ? name : path + "." + name;
       const int line = it->first.Mark().line + 1;
+      check_closed(it->first, child);
       const auto [seen, inserted] = first_line.emplace(name, line);
       if (!inserted)
         throw InputError(Location{file, child, line}, "each key once in a map",
                          "'" + name + "' again (first at line " + std::to_string(seen->second) + ")");
       walk(it->second, child, depth + 1);
     }
+  }
+
+  // A scalar that starts with a quote must have its closing quote ('' and \" do not close).
+  void check_closed(const YAML::Node& scalar, const std::string& path) const {
+    const int start = scalar.Mark().pos;
+    if (start < 0 || static_cast<std::size_t>(start) >= text.size()) return;
+    const char quote = text[static_cast<std::size_t>(start)];
+    if (quote != '"' && quote != '\'') return;
+    for (std::size_t k = static_cast<std::size_t>(start) + 1; k < text.size(); ++k) {
+      if (quote == '"' && text[k] == '\\') {
+        ++k;
+      } else if (text[k] == quote) {
+        if (quote == '\'' && k + 1 < text.size() && text[k + 1] == '\'') {
+          ++k;
+          continue;
+        }
+        return;
+      }
+    }
+    throw InputError(Location{file, path, scalar.Mark().line + 1},
+                     std::string("YAML syntax error: the quoted value opened here (") + quote +
+                         ") is never closed, so the rest of the file would be part of it");
   }
 };
 }  // namespace
@@ -61,7 +88,7 @@ YamlDocument parse_yaml_text(const std::string& text, const std::string& file_la
   } catch (const YAML::Exception& e) {
     throw InputError(Location{file_label, "", e.mark.line + 1}, "YAML syntax error: " + e.msg);
   }
-  DuplicateKeyWalk{file_label}.walk(doc.root, "", 0);
+  DuplicateKeyWalk{file_label, text}.walk(doc.root, "", 0);
   return doc;
 }
 
@@ -154,7 +181,7 @@ YAML::Node reported_node(const YAML::Node& key, const YAML::Node& value) {
 // A value given with --set is reported as such; one set from another file (a calibration's
 // summary) is reported in that file.
 Location override_location(const YamlDocument& doc, const YamlDocument::Override& o, const std::string& path) {
-  return o.source.empty() ? Location{doc.file, path, 0, true} : Location{o.source, path, 0, false};
+  return o.source.empty() ? Location{doc.file, path, 0, true} : Location{o.source, path, o.line, false};
 }
 
 std::string join(std::initializer_list<const char*> words) {

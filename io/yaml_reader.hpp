@@ -27,6 +27,7 @@ struct YamlDocument {
   struct Override {
     std::string path;
     std::string source;
+    int line = 0;  // its line in `source` (0: not known)
   };
   std::vector<Override> overrides;
 };
@@ -40,9 +41,27 @@ YamlDocument parse_yaml_text(const std::string& text, const std::string& file_la
 // parsed as YAML (scalar, [list] or {map}); `a.b.c=~` removes the key (its default applies). Every key but the last must exist; the last may be
 // new if its parent map exists (the schema then accepts or rejects it). Returns the normalised
 // path. Errors are InputErrors with `file` as the file name.
+// `line` > 0: the assignment is an entry of a `set:` list at that line of `file`, not a --set.
 std::string apply_override(YAML::Node& root, const std::string& assignment,
-                           const std::string& file = "--set");
+                           const std::string& file = "--set", int line = 0);
+
+// A KEY=VALUE assignment and where it was written: on the command line (`file` empty: --set), or
+// as an entry of a `set:` list in another file (a calibration's experiments, a pipeline's stages).
+struct Assignment {
+  std::string text;
+  std::string file;
+  int line = 0;
+};
+std::vector<Assignment> command_line_assignments(const std::vector<std::string>& texts);
+// The KEY=VALUE strings of the `set:` list `node`, found at `where` (MapReader::location of the
+// key), each with its line there; a list given with --set stays a --set. An InputError names the
+// entry that is not a KEY=VALUE string.
+std::vector<Assignment> set_list(const YAML::Node& node, const Location& where);
+std::vector<std::string> assignment_texts(const std::vector<Assignment>& assignments);
+
 void apply_overrides(YamlDocument& doc, const std::vector<std::string>& assignments);
+// Errors and later refusals of the schema name where each assignment was written.
+void apply_overrides(YamlDocument& doc, const std::vector<Assignment>& assignments);
 // Sets the dotted `key` (as apply_override) to `value`; errors name `file` and `line` (0: --set).
 std::string set_value(YAML::Node& root, const std::string& key, const YAML::Node& value,
                       const std::string& file, int line);

@@ -212,8 +212,8 @@ AheadOfBlade select_ahead(const std::vector<Vec3>& positions, const std::vector<
 }
 
 // One direction (+x from the blade's face, every particle ahead of it) of the repose extractor.
-calibration::ReposeExtractorOptions extractor_options(const HeapRegion& region) {
-  calibration::ReposeExtractorOptions o = region.extractor;
+powder::ReposeExtractorOptions extractor_options(const HeapRegion& region) {
+  powder::ReposeExtractorOptions o = region.extractor;
   o.axis = Vec3(region.blade_front, 0.0, 0.0);
   o.base_height = region.blade_bottom;
   o.directions = 1;
@@ -222,7 +222,7 @@ calibration::ReposeExtractorOptions extractor_options(const HeapRegion& region) 
   return o;
 }
 
-void copy_fit(const calibration::DirectionAngle& d, double blade_front, HeapState& h) {
+void copy_fit(const powder::DirectionAngle& d, double blade_front, HeapState& h) {
   h.fitted = d.valid;
   h.problem = d.problem;
   h.angle_deg = d.angle_deg;
@@ -231,7 +231,7 @@ void copy_fit(const calibration::DirectionAngle& d, double blade_front, HeapStat
   h.toe_height = d.toe_height;
   h.slope_begin = d.rho_top;
   h.slope_end = d.rho_toe;
-  for (const calibration::SurfacePoint& q : d.points) {
+  for (const powder::SurfacePoint& q : d.points) {
     h.point_x.push_back(blade_front + q.rho);
     h.point_z.push_back(q.height);
   }
@@ -239,7 +239,7 @@ void copy_fit(const calibration::DirectionAngle& d, double blade_front, HeapStat
 
 // The profile's heights averaged over [k - half, k + half] (NaN samples left out), as the
 // extractor smooths them to find the crest and the toe.
-std::vector<double> smoothed(const std::vector<calibration::SurfacePoint>& profile, long half) {
+std::vector<double> smoothed(const std::vector<powder::SurfacePoint>& profile, long half) {
   const long n = static_cast<long>(profile.size());
   std::vector<double> out(profile.size(), std::numeric_limits<double>::quiet_NaN());
   for (long k = 0; k < n; ++k) {
@@ -288,7 +288,7 @@ CrestAndToe crest_and_toe(const std::vector<double>& s) {
 }
 
 // The chord from the crest to the toe of the profile smoothed over `smoothing` (m).
-void find_chord(const std::vector<calibration::SurfacePoint>& profile, double smoothing, double blade_front,
+void find_chord(const std::vector<powder::SurfacePoint>& profile, double smoothing, double blade_front,
                 HeapState& h) {
   if (profile.size() < 2) return;
   const double resolution = profile[1].rho - profile[0].rho;
@@ -366,8 +366,8 @@ HeapState analyze_heap(const std::vector<Vec3>& positions, const std::vector<dou
   h.blade_front = region.blade_front;
   h.particles = ahead.heap_particles;
   h.mass = ahead.heap_mass;
-  const calibration::ReposeAngle a =
-      calibration::extract_repose_angle(ahead.positions, ahead.radii, extractor_options(region));
+  const powder::ReposeAngle a =
+      powder::extract_repose_angle(ahead.positions, ahead.radii, extractor_options(region));
   if (a.directions.empty()) {
     h.problem = a.problem.empty() ? "no particles ahead of the blade" : a.problem;
   } else {

@@ -23,7 +23,7 @@
 // started (the undisturbed reservoir ahead has not moved). Its free surface is read from
 // everything in front of the blade within `window` (the 2-D profile z(x - x_blade), y collapsed
 // since y is periodic), in two ways:
-//   * the five-point fit of calibration/repose_extractor: the crest is the top of the profile
+//   * the five-point fit of powder/repose_extractor: the crest is the top of the profile
 //     smoothed over one mean diameter, the toe its lowest point beyond the crest, and five
 //     equally spaced points between 85 % and 15 % of the crest-to-toe height carry a
 //     least-squares line;
@@ -39,7 +39,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/repose_extractor.hpp"
+#include "powder/repose_extractor.hpp"
 #include "core/types.hpp"
 
 namespace pb::studies {
@@ -119,7 +119,7 @@ struct HeapRegion {
   double mean_diameter = 0.0;                     // m, the unit of the checks; <= 0: the mean of the
                                                   // particles in the window
   HeapChecks checks;
-  calibration::ReposeExtractorOptions extractor;  // bands, points, resolution, window; the axis
+  powder::ReposeExtractorOptions extractor;  // bands, points, resolution, window; the axis
                                                   // and direction are set here
 };
 

@@ -4,6 +4,7 @@
 #include <functional>
 
 #include "core/simulation.hpp"
+#include "powder/powder.hpp"
 #include "spreading_geometry.hpp"
 
 namespace pb::studies {
@@ -11,8 +12,8 @@ namespace pb::studies {
 struct FillSettings {
   std::size_t count = 4500;
   std::uint64_t seed = 1;
-  std::vector<double> diameters = paper_diameters();
-  std::vector<double> number_fractions = paper_number_fractions();
+  std::vector<double> diameters = powder::paper_diameters();
+  std::vector<double> number_fractions = powder::paper_number_fractions();
   int material = 0;
   double cloud_packing = 0.30;            // solid fraction of the inserted cloud
   double rest_energy_per_particle = 1e-16;  // J; "at rest" below this mean kinetic energy

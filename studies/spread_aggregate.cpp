@@ -155,6 +155,8 @@ json write_spread_summary(const SpreadConfig& cfg, const std::string& out_dir) {
   summary["calibration_warnings"] = cfg.calibration_warnings;
   summary["powderbed_version"] = version();
   summary["git_revision"] = git_revision();
+  summary["command_line"] = command_line();
+  summary["written_at"] = utc_time_now();
   summary["config"] = cfg.resolved_yaml;
   summary["statistics"] = "mean and sample standard deviation (n - 1) over the seeds found";
   summary["cases"] = aggregate_spread(cfg, results);

@@ -477,10 +477,10 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   return c;
 }
 
-SpreadConfig load_spread_config(const std::string& path, const std::vector<std::string>& overrides,
+SpreadConfig load_spread_config(const std::string& path, const std::vector<io::Assignment>& settings,
                                 const std::string& calibration_dir) {
   io::YamlDocument doc = io::load_yaml_file(path);
-  io::apply_overrides(doc, overrides);
+  io::apply_overrides(doc, settings);
   std::vector<std::string> keys, warnings;
   std::string source;
   if (!calibration_dir.empty()) {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/repose_extractor.hpp"
+#include "powder/repose_extractor.hpp"
 #include "core/material.hpp"
 #include "core/timestep.hpp"
 #include "io/yaml_reader.hpp"
@@ -32,7 +32,7 @@ struct SpreadAnalysisSettings {
   double heap_min_displacement = 0.0;             // m; <= 0: one mean diameter of the distribution
   HeapChecks heap_checks;                         // what a heap sample must pass for its angles to count
   PlateauSettings plateau;                        // where the series is steady
-  calibration::ReposeExtractorOptions extractor;  // points, bands, resolution, point window
+  powder::ReposeExtractorOptions extractor;  // points, bands, resolution, point window
 };
 
 // Particles wedged between the moving blade and a table corner: with mu_s 0.7 the frictional
@@ -126,7 +126,7 @@ std::string group_name(double blade_speed, double layer_gap, const std::string& 
 // its summary.json's `parameters` object, keys = material parameter names, set on
 // materials.powder and, when the walls share the powder's material, on the walls too).
 // Every mistake is a one-line pb::io::InputError.
-SpreadConfig load_spread_config(const std::string& path, const std::vector<std::string>& overrides = {},
+SpreadConfig load_spread_config(const std::string& path, const std::vector<io::Assignment>& settings = {},
                                 const std::string& calibration_dir = "");
 // The same from a parsed document (overrides and calibration already applied).
 SpreadConfig parse_spread_config(const io::YamlDocument& doc);

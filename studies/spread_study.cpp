@@ -603,6 +603,8 @@ json run_spread_case(const SpreadConfig& study, const SpreadCase& c, const std::
     result["sweep_keys"] = study.points.at(c.point).keys;
     result["powderbed_version"] = version();
     result["git_revision"] = git_revision();
+    result["command_line"] = command_line();
+    result["written_at"] = utc_time_now();
     result["config_file"] = cfg.file;
     result["calibration"] = cfg.calibration_source;
     result["config"] = cfg.resolved_yaml;

@@ -118,21 +118,6 @@ SpreadingLayout build_spreading_layout(const SpreadingGeometry& g, int material)
   return s;
 }
 
-Material paper_powder() {
-  Material m;
-  m.name = "inconel718";
-  m.density = 9187.0;
-  m.youngs_modulus = 0.2e9;
-  m.poisson_ratio = 0.3;
-  m.restitution = 0.7;
-  m.sliding_friction = 0.7;
-  m.rolling_friction = 0.15;
-  m.cohesion_energy_density = 9e4;
-  m.cohesion_model = CohesionModel::sjkr;
-  return m;
-}
 
-std::vector<double> paper_diameters() { return {13e-6, 21e-6, 28e-6, 42e-6}; }
-std::vector<double> paper_number_fractions() { return {0.2, 0.2, 0.5, 0.1}; }
 
 }  // namespace pb::studies

@@ -77,11 +77,6 @@ struct SpreadingLayout {
 // Walls are solid rounded boxes (and two planes); `wall_material` indexes the materials.
 SpreadingLayout build_spreading_layout(const SpreadingGeometry& g, int wall_material);
 
-// The paper's Inconel 718 powder with the calibrated set (Table 2; mu_s 0.7, k 9e4 J/m3).
-Material paper_powder();
 
-// The paper's discrete size distribution: 13, 21, 28, 42 um at number fractions .2 .2 .5 .1.
-std::vector<double> paper_diameters();
-std::vector<double> paper_number_fractions();
 
 }  // namespace pb::studies

@@ -16,7 +16,7 @@ using namespace pb::calibration;
 TEST(CalibrationReal, QuickSearchLowersTheErrorAndResumes) {
   const std::string src = POWDERBED_SOURCE_DIR;
   const CalibrateConfig c = load_calibrate_config(
-      src + "/data/quick/calibrate.yaml",
+      src + "/data/quick/calibrate.yaml", pb::io::command_line_assignments(
       {"strategy=newton", "search.max_evaluations=1", "parallel.evaluations=2", "parallel.threads=2",
        // Smaller experiments than the quick preset's, read the same way: a 0.3 mm pile (its height
        // angle: too small for five points) and an 8 x 8 d layer tilted in one fast ramp.
@@ -24,7 +24,7 @@ TEST(CalibrationReal, QuickSearchLowersTheErrorAndResumes) {
        "settle.rest_energy_per_particle=1.0e-15,extractor.angle=height]",
        "experiments.slip.set=[layer.thickness_diameters=3,layer.length_diameters=8,layer.width_diameters=8,"
        "settle.max_time=0.01,settle.rest_window=0.5e-3,onset.creep_onset.enabled=false,"
-       "onset.uniform_slip.approach_rate_deg_per_s=0,onset.uniform_slip.rate_deg_per_s=1000]"});
+       "onset.uniform_slip.approach_rate_deg_per_s=0,onset.uniform_slip.rate_deg_per_s=1000]"}));
   const fs::path dir = fs::temp_directory_path() / ("pb-calib-real-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const auto t0 = std::chrono::steady_clock::now();

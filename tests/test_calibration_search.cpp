@@ -355,7 +355,7 @@ TEST(CalibrationConfig, ANonScalarInAnExperimentsSetListIsNamed) {
   const std::string src = POWDERBED_SOURCE_DIR;
   const std::string e = error_of("experiments:\n  repose: {file: " + src + "/data/quick/repose.yaml, set: [{a: 1}]}\n"
                                  "  slip: {file: " + src + "/data/quick/slip.yaml}\n");
-  EXPECT_NE(e.find("experiments.repose.set: expected a list of KEY=VALUE strings"), std::string::npos) << e;
+  EXPECT_NE(e.find("bad.yaml:2: experiments.repose.set[0]: expected a KEY=VALUE string, got a map"), std::string::npos) << e;
   EXPECT_EQ(e.find("yaml-cpp"), std::string::npos) << e;
 }
 

@@ -4,9 +4,6 @@
 // key, flag or file at fault (no raw library text), nothing on stdout, nothing written into the
 // row's folder, and within a few seconds (the child is killed at row_timeout_s).
 //
-// FuzzTable holds the rows that behave. DISABLED_FuzzKnownFailures holds the few rows the binary
-// still gets wrong (each with a one-line reason), run on demand with
-// --gtest_also_run_disabled_tests; a fixed row moves to the first table.
 // POWDERBED_FUZZ_VERBOSE=1 prints every row's stderr.
 #include <gtest/gtest.h>
 #include <fcntl.h>
@@ -200,7 +197,6 @@ struct Row {
   std::vector<Fixture> files;
   int code = 2;
   std::string says;    // must appear in the error line; {dir}, {out}, {src} expanded
-  std::string reason;  // known failures: what is wrong today, in one line
 };
 
 // A calibrate file of the quick preset whose experiments are the quick presets (absolute paths).
@@ -553,7 +549,7 @@ std::vector<Row> experiment_rows() {
        {c("set: [onset.creep_onset.enabled=false]", "set: onset.creep_onset.enabled=false")}, 2,
        "experiments.slip.set: expected a list of KEY=VALUE"},
       {"calibrate-set-a-map", "experiment", calibrate, {c("set: [settle.max_time=0.04]", "set: [{settle.max_time: 0.04}]")}, 2,
-       "experiments.repose.set: expected a list of KEY=VALUE strings"},
+       "experiments.repose.set[0]: expected a KEY=VALUE string, got a map"},
       {"calibrate-experiment-a-folder", "experiment", calibrate,
        {folder("repose-folder"), c("file: {src}/data/quick/repose.yaml", "file: {dir}/repose-folder")}, 2,
        "{dir}/repose-folder: expected a YAML file, got a directory"},
@@ -946,7 +942,7 @@ class cli_fuzz : public ::testing::Test {
       } else {
         std::string list;
         for (const auto& w : wrong) list += "\n    - " + w;
-        ADD_FAILURE() << "row " << row.category << "/" << row.name << (row.reason.empty() ? "" : " (known: " + row.reason + ")")
+        ADD_FAILURE() << "row " << row.category << "/" << row.name
                       << "\n  powderbed " << args << list << "\n  stderr: " << o.err.substr(0, 2000);
       }
       fs::remove_all(dir);
@@ -960,12 +956,16 @@ class cli_fuzz : public ::testing::Test {
   fs::path base_;
 };
 
-// ---- Known failures ----
-// Rows that today's binary gets wrong, each with what goes wrong and where (the file most likely
-// at fault). They run in DISABLED_FuzzKnownFailures (with --gtest_also_run_disabled_tests),
-// which fails until they are fixed; a fixed row moves to formerly_failing_rows.
+// ---- Inputs that once crashed, hung or misled ----
 
 std::size_t line_count(const std::string& text) { return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')); }
+
+// The 1-based line of the first occurrence of needle in text.
+std::size_t line_of(const std::string& text, const std::string& needle) {
+  const std::size_t at = text.find(needle);
+  if (at == std::string::npos) throw std::runtime_error("line_of: '" + needle + "' is not in the text");
+  return line_count(text.substr(0, at)) + 1;
+}
 
 // A YAML list of n numbers first, first + step, ... printed with `format`.
 std::string number_list(int n, double first, double step, const char* format) {
@@ -1014,6 +1014,12 @@ std::vector<Row> formerly_failing_rows() {
   const auto c = [](const std::string& from, const std::string& to) {
     return text("calibrate.yaml", edit(quick_calibrate(), from, to));
   };
+  const std::string set_line = std::to_string(line_of(quick_calibrate(), "set: [settle.max_time=0.04]"));
+  const std::string pipeline = "pipeline {dir}/pipeline.yaml --out {out} --quiet";
+  const auto stage_set = [](const std::string& set) {
+    return text("pipeline.yaml", "calibration: {file: {src}/data/quick/calibrate.yaml}\n"
+                                 "spreading: {file: {src}/data/quick/spreading.yaml, set: [" + set + "]}\n");
+  };
   std::string many_cases = edit(quick("spreading.yaml"), "blade_speeds_m_s: [0.04, 0.1]",
                                 "blade_speeds_m_s: " + number_list(300, 0.01, 0.0001, "%.5f"));
   many_cases = edit(many_cases, "layer_gaps_m: [100.0e-6]", "layer_gaps_m: " + number_list(300, 100e-6, 0.01e-6, "%.4e"));
@@ -1054,40 +1060,19 @@ std::vector<Row> formerly_failing_rows() {
       {"overwritten-middle", "checkpoint", resume, {sc, checkpoint(Damage::flip_middle)}, 2,
        "{out}/checkpoint.h5: --resume"},
       {"nan-positions", "checkpoint", resume, {sc, checkpoint(Damage::nan_positions)}, 2, "{out}/checkpoint.h5"},
-  };
-}
-
-std::vector<Row> known_failures() {
-  const std::string run = run_tiny;
-  const std::string calibrate = "calibrate {dir}/calibrate.yaml --out {out} --quiet";
-  const auto c = [](const std::string& from, const std::string& to) {
-    return text("calibrate.yaml", edit(quick_calibrate(), from, to));
-  };
-  const std::string pipeline = "pipeline {dir}/pipeline.yaml --out {out} --quiet";
-  const auto stage_set = [](const std::string& set) {
-    return text("pipeline.yaml", "calibration: {file: {src}/data/quick/calibrate.yaml}\n"
-                                 "spreading: {file: {src}/data/quick/spreading.yaml, set: [" + set + "]}\n");
-  };
-  return {
-      // YAML files: io/yaml_reader.cpp.
-      {"unclosed-quote", "scene", run, {scene(std::string("description: \"never closed\n") + tiny_scene)}, 2,
-       "YAML syntax error",
-       "yaml-cpp takes an unterminated \"... to the end of the file; the message blames a missing 'materials' "
-       "(io/yaml_reader.cpp parse_yaml_text)"},
+      // A value of an experiment's or a stage's `set:` list is blamed at its line there, not as a --set.
       {"calibrate-set-no-equals", "experiment", calibrate, {c("set: [settle.max_time=0.04]", "set: [settle.max_time]")}, 2,
-       "{dir}/calibrate.yaml",
-       "blames repose.yaml ('expected --set KEY=VALUE'), not calibrate.yaml's experiments.repose.set "
-       "(overrides_of, then io::apply_overrides labels the value as from --set)"},
-      {"calibrate-set-unknown-key", "experiment", calibrate, {c("set: [settle.max_time=0.04]", "set: [settle.max_tim=0.04]")},
-       2, "{dir}/calibrate.yaml",
-       "blames 'repose.yaml: settle.max_tim (from --set)': no --set was given, the key is in calibrate.yaml"},
+       "{dir}/calibrate.yaml:" + set_line + ": experiments.repose.set[0]: expected a KEY=VALUE string"},
+      {"calibrate-set-unknown-key", "experiment", calibrate,
+       {c("set: [settle.max_time=0.04]", "set: [settle.max_tim=0.04]")}, 2, "{dir}/calibrate.yaml:" + set_line + ": settle.max_tim"},
       {"calibrate-set-bad-value", "experiment", calibrate, {c("set: [settle.max_time=0.04]", "set: [base.diameter=-1]")}, 2,
-       "{dir}/calibrate.yaml", "blames 'repose.yaml: base.diameter (from --set)', not calibrate.yaml and its line"},
-      // Pipeline files: apps/cmd_pipeline.cpp stage_overrides.
-      {"stage-set-unknown-key", "pipeline", pipeline, {stage_set("sweep.seed=1")}, 2, "{dir}/pipeline.yaml",
-       "blames 'spreading.yaml: sweep.seed (from --set)': the value is in pipeline.yaml's spreading.set"},
-      {"stage-set-bad-value", "pipeline", pipeline, {stage_set("sweep.seeds=0")}, 2, "{dir}/pipeline.yaml",
-       "blames 'spreading.yaml: sweep.seeds (from --set)', not pipeline.yaml"},
+       "{dir}/calibrate.yaml:" + set_line + ": base.diameter"},
+      {"stage-set-unknown-key", "pipeline", pipeline, {stage_set("sweep.seed=1")}, 2, "{dir}/pipeline.yaml:2: sweep.seed"},
+      {"stage-set-bad-value", "pipeline", pipeline, {stage_set("sweep.seeds=0")}, 2, "{dir}/pipeline.yaml:2: sweep.seeds"},
+      {"unclosed-quote", "scene", run, {scene(std::string("description: \"never closed\n") + tiny_scene)}, 2,
+       "scene.yaml:1: description: YAML syntax error: the quoted value opened here"},
+      {"stage-set-flag-still-a-flag", "pipeline", pipeline + " --set spreading.sweep.seeds=0", {stage_set("sweep.seeds=1")}, 2,
+       "sweep.seeds (from --set)"},
   };
 }
 
@@ -1097,13 +1082,6 @@ TEST_F(cli_fuzz, FuzzTable) {
   ASSERT_GE(rows.size(), 100u);
   const double total = run_table(rows);
   EXPECT_LT(total, table_budget_s) << "every row must be refused before any simulation";
-}
-
-// Disabled: it fails until its rows are fixed (run it with --gtest_also_run_disabled_tests).
-TEST_F(cli_fuzz, DISABLED_FuzzKnownFailures) {
-  const std::vector<Row> rows = known_failures();
-  for (const Row& row : rows) EXPECT_FALSE(row.reason.empty()) << row.name;
-  run_table(rows);
 }
 
 }  // namespace

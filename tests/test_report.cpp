@@ -245,6 +245,9 @@ TEST_F(report, PipelineFolderGetsEveryFigureAndTable) {
   for (const char* text : {"Provenance", "git revision", "href=\"configs/spreading/spreading.yaml\"",
                            "href=\"configs/calibration/calibrate.yaml\""})
     EXPECT_NE(page.find(text), std::string::npos) << text;
+  // The dates are the results' own (written_at), not the files' modification times.
+  EXPECT_NE(page.find("written "), std::string::npos);
+  EXPECT_EQ(page.find("(file time)"), std::string::npos);
   EXPECT_GT(fs::file_size(dir_ / "run" / "report" / "configs" / "spreading" / "spreading.yaml"), 0u);
   EXPECT_NE(read_text(dir_ / "run" / "report" / "configs" / "calibration" / "calibrate.yaml").find("tolerance_rel"),
             std::string::npos);

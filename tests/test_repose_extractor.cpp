@@ -1,4 +1,4 @@
-// The angle-of-repose extractor (calibration/repose_extractor.hpp) on synthetic piles of known
+// The angle-of-repose extractor (powder/repose_extractor.hpp) on synthetic piles of known
 // angle: smooth cones (a lattice of equal spheres touching the cone from below) and rough ones
 // (the paper's size distribution, random positions, tops scattered about the cone by up to one
 // mean diameter), with and without a flat top and a toe apron. The fit must recover the angle to
@@ -10,14 +10,14 @@
 #include <random>
 #include <vector>
 
-#include "calibration/repose_extractor.hpp"
+#include "powder/repose_extractor.hpp"
 
 namespace {
 
 using pb::Vec3;
-using pb::calibration::extract_repose_angle;
-using pb::calibration::ReposeAngle;
-using pb::calibration::ReposeExtractorOptions;
+using pb::powder::extract_repose_angle;
+using pb::powder::ReposeAngle;
+using pb::powder::ReposeExtractorOptions;
 
 constexpr double degree = std::numbers::pi / 180.0;
 constexpr double d_mean = 25e-6;

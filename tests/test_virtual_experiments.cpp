@@ -26,6 +26,7 @@
 
 namespace fs = std::filesystem;
 using namespace pb::calibration;
+using namespace pb::powder;
 
 namespace {
 

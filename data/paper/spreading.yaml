@@ -88,7 +88,7 @@ analysis:
   heap_face_margin_diameters: 1.0   # sample rejected if a fitted point is this close to the blade
   plateau_tolerance_deg: 2.0        # steady angle: the longest run of valid samples within
   plateau_travel_m: 250.0e-6        # +- this, over at least this much blade travel
-  heap_extractor:                   # the five-point fit of calibration/repose_extractor
+  heap_extractor:                   # the five-point fit of powder/repose_extractor
     points: 5
     band_low: 0.15
     band_high: 0.85

@@ -190,8 +190,15 @@ def draw_heap_case(ax_angle, ax_mass, r, color, label, versus):
             ax_angle.plot(span, [heap[key]] * 2, color=color, lw=2.2, ls=style, alpha=0.8)
 
 
-def draw_heap(ax_angle, ax_mass, groups, results, versus="x"):
-    """Heap angle and mass of every case against the blade front x (versus="x") or time ("t")."""
+def legend_columns(handles, width_in, max_columns=4):
+    """As many legend columns as the longest label lets fit across width_in inches at 9 pt."""
+    longest = max((len(h.get_label()) for h in handles), default=1)
+    return max(1, min(max_columns, len(handles), int(width_in / (0.075 * longest + 0.7))))
+
+
+def draw_heap(ax_angle, ax_mass, groups, results, versus="x", legend=True):
+    """Heap angle and mass of every case against the blade front x (versus="x") or time ("t").
+    Returns the legend's entries (drawn under the angle's panel with legend=True)."""
     for g, color in zip(groups, group_colors(groups)):
         for r in results_of(g, results):
             first = r["seed"] == (g["seeds"][0] if g["seeds"] else r["seed"])
@@ -203,11 +210,13 @@ def draw_heap(ax_angle, ax_mass, groups, results, versus="x"):
              plt.Line2D([], [], color="k", lw=0.9, ls="--", label="chord, crest to toe"),
              plt.Line2D([], [], color="k", ls="none", marker="x", ms=4, label="fit rejected by a check"),
              plt.Line2D([], [], color="k", lw=2.2, label="steady angle over the plateau")]
-    handles, _ = ax_angle.get_legend_handles_labels()
-    ax_angle.legend(handles=handles + style, fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3,
-                    frameon=False)  # off the data
+    handles = ax_angle.get_legend_handles_labels()[0] + style
+    if legend:
+        ax_angle.legend(handles=handles, fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3,
+                        frameon=False)  # off the data
     if ax_mass is not None:
         ax_mass.set(xlabel=unit, ylabel="heap mass [µg]", title="Heap mass")
+    return handles
 
 
 PROFILES = (("relative_density", 1.0, "relative density", "Bed: relative density", (0.0, 1.0)),
@@ -292,8 +301,11 @@ def draw_reservoir(ax, groups, results=None):
     labels = []
     for k, (g, color) in enumerate(zip(groups, group_colors(groups))):
         m = g["reservoir_mass_fraction"]
-        seeds = f"{m.get('n', len(g['seeds']))} of {study_seeds(g)} seeds"
-        labels.append(group_label(g) + ("\n" if len(groups) <= 4 else ", ") + seeds)
+        n, of = m.get("n", len(g["seeds"])), study_seeds(g)
+        if len(groups) <= 4:
+            labels.append(f"{group_label(g)}\n{n} of {of} seeds")
+        else:  # many groups: the seed count only where seeds are missing, to keep the turned labels short
+            labels.append(group_label(g) + (f", {n} of {of} seeds" if n != of else ""))
         if m["mean"] is None:
             continue
         ax.bar(k, m["mean"] * 100, color=color, alpha=0.55, width=0.6)
@@ -305,8 +317,8 @@ def draw_reservoir(ax, groups, results=None):
     # Many groups: the labels are turned so that they do not run into each other.
     ax.set_xticks(range(len(groups)), labels, rotation=0 if len(groups) <= 4 else 60,
                   ha="center" if len(groups) <= 4 else "right", rotation_mode="anchor")
-    ax.set(ylabel="reservoir mass left [% of the feedstock]", ylim=(0, 100),
-           title="Reservoir after the pass (bar: mean; dots: the seeds, line: their min-max)")
+    ax.set(ylabel="mass left [%]", ylim=(0, 100),
+           title="Reservoir after the pass, % of the feedstock\n(bar: mean; dots: the seeds; line: their min-max)")
 
 
 def layout_of(r):

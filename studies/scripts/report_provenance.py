@@ -4,7 +4,8 @@ every `--set` and `set:`), written beside the page as YAML files and linked from
 
 Everything comes from the result files (summary.json of a calibration or spreading study,
 result.json of the spreading cases, pipeline.json of a pipeline); a key an older result lacks is
-"not recorded". The dates are the files' modification times: the results carry no clock time.
+"not recorded". A result's date is its `written_at` (UTC); for a result written before the
+results carried it, the file's modification time, marked as such.
 """
 import datetime
 import json
@@ -13,7 +14,7 @@ import os
 import report_html
 
 NOT_RECORDED = "not recorded"
-# Keys a result may carry its command line in (none of today's results do).
+# Keys a result may carry its command line in.
 COMMAND_KEYS = ("command_line", "command", "argv")
 
 
@@ -39,6 +40,20 @@ def mtime(path):
         return os.path.getmtime(path)
     except OSError:
         return None
+
+
+def written_time(path, record):
+    """(sort key, text) of when the result at path was written: its `written_at`, else the file's
+    modification time, or None."""
+    stamp = (record or {}).get("written_at")
+    if isinstance(stamp, str) and stamp:
+        try:
+            t = datetime.datetime.strptime(stamp, "%Y-%m-%dT%H:%M:%SZ").replace(tzinfo=datetime.timezone.utc)
+            return t.timestamp(), t.astimezone().strftime("%Y-%m-%d %H:%M:%S %Z")
+        except ValueError:
+            pass
+    when = file_time(path)
+    return (mtime(path), when + " (file time)") if when else None
 
 
 def command_of(record):
@@ -107,7 +122,8 @@ class Provenance:
         self.note_build("pipeline", p)
         stale = any(os.path.exists(s) and os.path.getmtime(s) > os.path.getmtime(path)
                     for s in (os.path.join(d, "calibration", "summary.json"), os.path.join(d, "spreading", "summary.json")))
-        when = file_time(path)
+        written = written_time(path, p)
+        when = written[1] if written else None
         self.rows.append(("pipeline", "pipeline.json" + (f", written {when}" if when else "") +
                           (" (older than the stages' results: from an earlier run of this folder; the pipeline "
                            "writes it after the report)" if stale else "")))
@@ -129,9 +145,10 @@ class Provenance:
     def calibration(self, d, summary):
         self.note_build("calibration", summary)
         path = os.path.join(d, "summary.json")
-        when = file_time(path)
-        if when:
-            self.written.append((mtime(path), when))
+        written = written_time(path, summary)
+        when = written[1] if written else None
+        if written:
+            self.written.append(written)
         self.rows.append(("calibration", f"{d}/summary.json" + (f", written {when}" if when else "")))
         overrides = summary.get("overrides") or []
         self.rows.append(("calibration: file", (summary.get("config_file") or NOT_RECORDED) +
@@ -162,9 +179,10 @@ class Provenance:
 
     def spreading(self, d, summary, results):
         self.note_build("spreading", summary)
-        when = file_time(os.path.join(d, "summary.json"))
-        if when:
-            self.written.append((mtime(os.path.join(d, "summary.json")), when))
+        written = written_time(os.path.join(d, "summary.json"), summary)
+        when = written[1] if written else None
+        if written:
+            self.written.append(written)
         self.rows.append(("spreading", f"{d}/summary.json" + (f", written {when}" if when else "")))
         self.rows.append(("spreading: file", summary.get("config_file") or NOT_RECORDED))
         if summary.get("calibration"):
@@ -214,8 +232,8 @@ class Provenance:
         rows = self.build_rows() + [list(r) for r in self.rows]
         rows.append(("report made", datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M:%S %Z")))
         return {"title": "Provenance", "source": None, "figures": [], "notes": [
-                    "The build, the files and the overrides of every part, from the result files. Dates are the "
-                    "files' modification times. The resolved configs are the files as the run read them, after "
+                    "The build, the files and the overrides of every part, from the result files. Dates are when "
+                    "each result was written (its written_at), or a file's modification time where it says so. The resolved configs are the files as the run read them, after "
                     "every override (and, for the spreading study, with the calibrated values): they are written "
                     "beside this page (configs/) and shown below."],
                 "tables": [("Build, files and commands", ["", ""], rows)],

@@ -64,11 +64,11 @@ def draw_profiles(groups, results, out_png):
         fig, axes = plt.subplots(2, 2, figsize=(12, 8.8))
         handles = plot_spreading.draw_profiles([axes[0, 0], axes[0, 1], axes[1, 0]], groups, results, legend=False)
         plot_spreading.draw_reservoir(axes[1, 1], groups, results)
-        ncol = 4 if len(handles) > 5 else len(handles)
+        ncol = plot_spreading.legend_columns(handles, fig.get_figwidth())
         fig.legend(handles=handles, loc="lower center", ncol=ncol, frameon=False)
         rows = (len(handles) + ncol - 1) // ncol
         fig.tight_layout(rect=(0, (0.25 * rows + 0.15) / fig.get_figheight(), 1, 1))
-        fig.savefig(out_png, dpi=100)
+        fig.savefig(out_png, dpi=100, bbox_inches="tight")  # a long legend widens the page, it is not cut
         plt.close(fig)
 
 
@@ -120,9 +120,13 @@ def draw_side_views(d, summary, groups, results, out_png):
 def draw_heap_angle(groups, results, out_png):
     with plt.rc_context(plot_spreading.RC):
         fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 5.4))
-        plot_spreading.draw_heap(ax0, ax1, groups, results, versus="t")
-        fig.tight_layout()
-        fig.savefig(out_png, dpi=100)
+        handles = plot_spreading.draw_heap(ax0, ax1, groups, results, versus="t", legend=False)
+        ncol = plot_spreading.legend_columns(handles, fig.get_figwidth())
+        fig.legend(handles=handles, loc="lower center", ncol=ncol, frameon=False)
+        rows = (len(handles) + ncol - 1) // ncol
+        fig.set_size_inches(12, 4.6 + 0.22 * rows)  # the panels keep their height under a long legend
+        fig.tight_layout(rect=(0, (0.22 * rows + 0.15) / fig.get_figheight(), 1, 1))
+        fig.savefig(out_png, dpi=100, bbox_inches="tight")
         plt.close(fig)
 
 

@@ -1,4 +1,4 @@
-#include "calibration/powder.hpp"
+#include "powder/powder.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,9 +7,8 @@
 #include <stdexcept>
 
 #include "core/timestep.hpp"
-#include "studies/spreading_geometry.hpp"
 
-namespace pb::calibration {
+namespace pb::powder {
 
 double PowderSpec::mean_diameter() const {
   double d = 0.0;
@@ -47,13 +46,30 @@ void PowderSpec::validate() const {
     throw std::invalid_argument("powder: powder and wall must use the same cohesion model");
 }
 
+Material paper_powder() {
+  Material m;
+  m.name = "inconel718";
+  m.density = 9187.0;
+  m.youngs_modulus = 0.2e9;
+  m.poisson_ratio = 0.3;
+  m.restitution = 0.7;
+  m.sliding_friction = 0.7;
+  m.rolling_friction = 0.15;
+  m.cohesion_energy_density = 9e4;
+  m.cohesion_model = CohesionModel::sjkr;
+  return m;
+}
+
+std::vector<double> paper_diameters() { return {13e-6, 21e-6, 28e-6, 42e-6}; }
+std::vector<double> paper_number_fractions() { return {0.2, 0.2, 0.5, 0.1}; }
+
 PowderSpec paper_powder_spec() {
   PowderSpec p;
-  p.powder = studies::paper_powder();
+  p.powder = paper_powder();
   p.wall = p.powder;
   p.wall.name = "wall";
-  p.diameters = studies::paper_diameters();
-  p.number_fractions = studies::paper_number_fractions();
+  p.diameters = paper_diameters();
+  p.number_fractions = paper_number_fractions();
   p.timestep = 4e-8;
   return p;
 }
@@ -66,4 +82,4 @@ double resolve_timestep(const PowderSpec& powder, std::string* warning) {
   return c.timestep;
 }
 
-}  // namespace pb::calibration
+}  // namespace pb::powder

@@ -1,4 +1,4 @@
-#include "calibration/repose_extractor.hpp"
+#include "powder/repose_extractor.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <numeric>
 #include <stdexcept>
 
-namespace pb::calibration {
+namespace pb::powder {
 
 namespace {
 
@@ -186,4 +186,4 @@ ReposeAngle extract_repose_angle(const std::vector<Vec3>& positions, const std::
   return out;
 }
 
-}  // namespace pb::calibration
+}  // namespace pb::powder

@@ -24,7 +24,7 @@
 
 #include "core/types.hpp"
 
-namespace pb::calibration {
+namespace pb::powder {
 
 struct ReposeExtractorOptions {
   Vec3 axis = Vec3::Zero();          // a point on the pile's vertical axis (x, y used)
@@ -73,4 +73,4 @@ struct ReposeAngle {
 ReposeAngle extract_repose_angle(const std::vector<Vec3>& positions, const std::vector<double>& radii,
                                  const ReposeExtractorOptions& options);
 
-}  // namespace pb::calibration
+}  // namespace pb::powder
