@@ -1,6 +1,6 @@
 # PowderBed: the paper's full job at full scale: the calibration of section 3
 # (data/paper/calibrate.yaml), the spreading study of section 4 (data/paper/spreading.yaml) with
-# the fitted mu_s and k, and the report. Days on a workstation; a rerun with the same --out
+# the fitted mu_s and k, and the report. Under an hour on two cores (docs/spreading-results.md); a rerun with the same --out
 # continues from the finished evaluations and cases.
 #
 #   powderbed pipeline data/paper/pipeline.yaml --out results/pipeline-paper
