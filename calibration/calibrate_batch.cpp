@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "calibration/search.hpp"
+#include "parallel/job_runner.hpp"
 
 namespace pb::calibration::detail {
 
@@ -85,40 +86,26 @@ void EvaluationStore::run_local(Batch& b) {
   const int workers = std::max(1, std::min<int>(s_.parallel_evaluations, static_cast<int>(count)));
   const int total = s_.threads > 0 ? s_.threads : omp_get_max_threads();
   const int per_task = std::max(1, total / std::max(1, s_.parallel_evaluations));
-  std::atomic<std::size_t> next{b.first};
-  auto work = [&] {
-    omp_set_num_threads(per_task);
-    for (std::size_t t; (t = next++) < b.last;) {
-      const Task task = b.tasks[t];
-      try {
-        const auto start = std::chrono::steady_clock::now();
-        const auto angles = fn_(b.out[task.point].x, s_.seeds[task.seed]);
-        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::lock_guard<std::mutex> lock(mutex_);
-        Evaluation& e = b.out[task.point];
-        e.per_seed[task.seed] = angles;
-        e.wall_time += wall;
-        if (--b.remaining[task.point] == 0 && b.whole[task.point]) {
-          finish(e);
-          store(e);
-          notify(e);
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (!b.failure) b.failure = std::current_exception();
-        next = b.last;
-      }
+  auto run_task = [&](std::size_t k) {
+    const Task task = b.tasks[b.first + k];
+    const auto start = std::chrono::steady_clock::now();
+    const auto angles = fn_(b.out[task.point].x, s_.seeds[task.seed]);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::lock_guard<std::mutex> lock(mutex_);
+    Evaluation& e = b.out[task.point];
+    e.per_seed[task.seed] = angles;
+    e.wall_time += wall;
+    if (--b.remaining[task.point] == 0 && b.whole[task.point]) {
+      finish(e);
+      store(e);
+      notify(e);
     }
   };
-  const int saved = omp_get_max_threads();
-  if (workers == 1) {
-    work();
-  } else {
-    std::vector<std::thread> pool;
-    for (int w = 0; w < workers; ++w) pool.emplace_back(work);
-    for (auto& th : pool) th.join();
+  try {
+    parallel::run_jobs(count, workers, per_task, run_task);
+  } catch (...) {
+    b.failure = std::current_exception();  // shared with the other ranks before it is rethrown
   }
-  omp_set_num_threads(saved);
 }
 
 void EvaluationStore::gather(Batch& b) {

@@ -524,7 +524,8 @@ void Simulation::finish_forces(double start, double ratio, std::int64_t a, std::
 }
 
 int Simulation::team_size() const {
-  return particles_.size() >= settings_.min_particles_for_threads ? omp_get_max_threads() : 1;
+  if (particles_.size() < settings_.min_particles_for_threads) return 1;
+  return settings_.threads > 0 ? settings_.threads : omp_get_max_threads();
 }
 
 void Simulation::compute_forces(bool update_history, double final_kick, bool drift_next) {

@@ -118,8 +118,7 @@ void Simulation::rebuild() {
   std::vector<Vec3> offsets(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) offsets[w] = wall_offset(w);
   ContactLists fresh;
-  const int threads =
-      particles_.size() >= settings_.min_particles_for_threads ? omp_get_max_threads() : 1;
+  const int threads = team_size();
   build_contact_lists(particles_, settings_.domain, grid_, walls_, offsets, settings_.skin, lists_,
                       old_to_new, fresh, threads);
   lists_ = std::move(fresh);

@@ -40,6 +40,9 @@ struct SimulationSettings {
   int sort_interval = 20;             // rebuilds between spatial sorts of the particles; 0: never
   // Below this many particles a step runs on one thread: starting threads costs more than it saves.
   std::size_t min_particles_for_threads = 1000;
+  // Threads of the step's OpenMP team; 0: the calling thread's OpenMP default. The trajectory is
+  // the same for any count.
+  int threads = 0;
 };
 
 // A run that blew up: NaN or an overlap beyond the limit.

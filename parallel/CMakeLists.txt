@@ -1,6 +1,7 @@
 # Work distribution over MPI ranks (parallel/mpi_world.*), shared by the spreading study and the
 # calibration; a library of its own so that core/ stays Eigen + OpenMP only.
-add_library(powderbed_parallel mpi_world.cpp)
+add_library(powderbed_parallel mpi_world.cpp job_runner.cpp)
+target_link_libraries(powderbed_parallel PUBLIC OpenMP::OpenMP_CXX)
 target_include_directories(powderbed_parallel PUBLIC ${CMAKE_SOURCE_DIR})
 
 # MPI is optional (Debian: libopenmpi-dev, openmpi-bin); without it everything runs as rank 0 of 1.

@@ -425,7 +425,6 @@ json run_spread_case(const SpreadConfig& study, const SpreadCase& c, const std::
                      const CaseRunOptions& o) {
   const auto case_start = Clock::now();
   const SpreadConfig& cfg = study.config_for(c);
-  if (o.threads > 0) omp_set_num_threads(o.threads);
   const SpreadingGeometry g = cfg.geometry_for(c);
   validate_geometry(g);
   const SpreadingLayout layout = build_spreading_layout(g, 1);
@@ -434,6 +433,7 @@ json run_spread_case(const SpreadConfig& study, const SpreadCase& c, const std::
   settings.timestep = cfg.timestep.timestep;
   settings.skin = cfg.skin;
   settings.max_overlap_fraction = cfg.max_overlap_fraction;
+  settings.threads = o.threads;
   Simulation sim({cfg.powder, cfg.wall}, layout.walls, settings);
   const double dt = sim.timestep();
   const double blade_start = layout.blade_front_start;
@@ -611,7 +611,7 @@ json run_spread_case(const SpreadConfig& study, const SpreadCase& c, const std::
     result["timestep_s"] = dt;
     result["timestep_rayleigh_fraction"] = cfg.timestep.fraction;
     result["timestep_warning"] = cfg.timestep.warning;
-    result["threads"] = omp_get_max_threads();
+    result["threads"] = o.threads > 0 ? o.threads : omp_get_max_threads();
     result["layout"] = {{"accumulation_x_m", {layout.accumulation_begin, layout.accumulation_end}},
                         {"deposition_x_m", {layout.deposition_begin, layout.deposition_end}},
                         {"table_height_m", layout.table_height},

@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "parallel/job_runner.hpp"
 #include "parallel/mpi_world.hpp"
 #include "studies/spread_log.hpp"
 #include "studies/spread_study.hpp"
@@ -94,43 +95,34 @@ SweepOutcome run_spread_sweep(const SpreadConfig& cfg, const SweepOptions& so) {
   const int jobs =
       std::max(1, std::min<int>(so.jobs > 0 ? so.jobs : threads, static_cast<int>(pending.size())));
   const int per_case = std::max(1, threads / jobs);
-  std::atomic<std::size_t> next{0};
   std::mutex failures_mutex;
   std::atomic<std::size_t> started{0};
-  auto worker = [&] {
-    CaseRunOptions o = base;
-    o.threads = per_case;
-    omp_set_num_threads(per_case);
-    for (std::size_t k = next++; k < pending.size(); k = next++) {
-      const SpreadCase& c = pending[k];
-      const std::size_t index = ++started;
-      log_line(o, format_text("start %s (%zu of %zu here) on %d thread(s)", c.name.c_str(), index, pending.size(),
-                         per_case));
-      try {
-        const json r = run_spread_case(cfg, c, case_directory(so.out_dir, c), o);
-        log_line(o, format_text("done %s in %.1f s wall: steady angle %s, reservoir mass fraction %.3f, "
-                           "%zu particles in the bed, %zu crushed",
-                           c.name.c_str(), r["wall_time_s"].get<double>(), steady_angle_text(r["heap"]).c_str(),
-                           r["reservoir"]["mass_fraction"].get<double>(),
-                           r["bed"]["total_particles"].get<std::size_t>(),
-                           r["crushed"]["count"].get<std::size_t>()));
-      } catch (const std::exception& e) {
-        log_line(o, format_text("FAILED %s: %s", c.name.c_str(), e.what()));
-        std::lock_guard<std::mutex> lock(failures_mutex);
-        out.failures.push_back(c.name + ": " + e.what());
-      }
+  CaseRunOptions o = base;
+  o.threads = per_case;
+  // A failed case is logged and counted; the others still run.
+  auto run_case = [&](std::size_t k) {
+    const SpreadCase& c = pending[k];
+    const std::size_t index = ++started;
+    log_line(o, format_text("start %s (%zu of %zu here) on %d thread(s)", c.name.c_str(), index, pending.size(),
+                            per_case));
+    try {
+      const json r = run_spread_case(cfg, c, case_directory(so.out_dir, c), o);
+      log_line(o, format_text("done %s in %.1f s wall: steady angle %s, reservoir mass fraction %.3f, "
+                              "%zu particles in the bed, %zu crushed",
+                              c.name.c_str(), r["wall_time_s"].get<double>(), steady_angle_text(r["heap"]).c_str(),
+                              r["reservoir"]["mass_fraction"].get<double>(),
+                              r["bed"]["total_particles"].get<std::size_t>(),
+                              r["crushed"]["count"].get<std::size_t>()));
+    } catch (const std::exception& e) {
+      log_line(o, format_text("FAILED %s: %s", c.name.c_str(), e.what()));
+      std::lock_guard<std::mutex> lock(failures_mutex);
+      out.failures.push_back(c.name + ": " + e.what());
     }
   };
   if (!pending.empty()) {
     log_line(base, format_text("%zu case(s) to run, %d at a time with %d thread(s) each", pending.size(), jobs,
-                          per_case));
-    if (jobs == 1) {
-      worker();
-    } else {
-      std::vector<std::thread> pool;
-      for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
-      for (auto& t : pool) t.join();
-    }
+                               per_case));
+    parallel::run_jobs(pending.size(), jobs, per_case, run_case);
   }
   out.ran = pending.size() - out.failures.size();
   std::sort(out.failures.begin(), out.failures.end());
