@@ -30,6 +30,7 @@
 #include "apps/cli_checks.hpp"
 #include "apps/cli_options.hpp"
 #include "apps/machine_load.hpp"
+#include "io/material_schema.hpp"
 #include "apps/command_log.hpp"
 #include "apps/commands.hpp"
 #include "core/fnv1a.hpp"
@@ -87,9 +88,10 @@ std::string bed_fingerprint(const studies::SpreadingGeometry& g, const Material&
     const int reading = static_cast<int>(g.reservoir);
     h.add(&reading, sizeof reading);
   }
-  for (double v : {m.density, m.youngs_modulus, m.poisson_ratio, m.restitution, m.sliding_friction,
-                   m.rolling_friction, m.cohesion_energy_density})
+  for (const io::MaterialParameter& p : io::material_parameters()) {
+    const double v = m.*p.member;
     h.add(&v, sizeof v);
+  }
   return h.hex();
 }
 

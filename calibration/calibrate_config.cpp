@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "core/fnv1a.hpp"
+#include "io/material_schema.hpp"
 
 namespace fs = std::filesystem;
 
@@ -22,17 +23,10 @@ using io::Range;
 
 namespace {
 
-const std::vector<std::string> kParameters{"sliding_friction", "rolling_friction", "cohesion_energy_density",
-                                           "restitution",      "youngs_modulus",   "poisson_ratio", "density"};
-
+// The parameter's key (sliding_friction for mu_s).
 std::string canonical(const MapReader& m, const std::string& key) {
-  if (key == "mu_s") return "sliding_friction";
-  if (key == "mu_r") return "rolling_friction";
-  if (key == "k") return "cohesion_energy_density";
-  for (const auto& p : kParameters)
-    if (p == key) return key;
-  throw m.error(key, "a material parameter (sliding_friction|mu_s, rolling_friction|mu_r, "
-                     "cohesion_energy_density|k, restitution, youngs_modulus, poisson_ratio, density)", key);
+  if (const io::MaterialParameter* p = io::find_material_parameter(key)) return p->key;
+  throw m.error(key, "a material parameter (" + io::material_parameter_list(true) + ")", key);
 }
 
 int nlopt_algorithm_from_string_checked(const std::string& name) {
@@ -79,12 +73,7 @@ void read_targets(const MapReader& root, CalibrateSettings& s, const std::string
 
 // The values a material parameter can take (the materials' schema): bounds and fixed values of
 // the calibration must lie in it.
-Range physical_range(const std::string& name) {
-  if (name == "poisson_ratio") return Range::half_open(0.0, 0.5);
-  if (name == "restitution") return Range::open_closed(0.0, 1.0);
-  if (name == "density" || name == "youngs_modulus") return Range::positive();
-  return Range::non_negative();
-}
+Range physical_range(const std::string& name) { return io::find_material_parameter(name)->range; }
 
 void read_parameters(const MapReader& root, CalibrateSettings& s) {
   if (!root.has("parameters")) {
@@ -201,18 +190,10 @@ CalibrateConfig load_calibrate_config(const std::string& path, const std::vector
 void set_material_parameter(powder::PowderSpec& spec, const std::string& wall_material, const std::string& name,
                             double value) {
   const bool wall = wall_material == spec.powder.name;
-  auto set = [&](Material& m) {
-    if (name == "sliding_friction") m.sliding_friction = value;
-    else if (name == "rolling_friction") m.rolling_friction = value;
-    else if (name == "cohesion_energy_density") m.cohesion_energy_density = value;
-    else if (name == "restitution") m.restitution = value;
-    else if (name == "youngs_modulus") m.youngs_modulus = value;
-    else if (name == "poisson_ratio") m.poisson_ratio = value;
-    else if (name == "density") m.density = value;
-    else throw std::invalid_argument("unknown material parameter " + name);
-  };
-  set(spec.powder);
-  if (wall) set(spec.wall);
+  const io::MaterialParameter* parameter = io::find_material_parameter(name);
+  if (!parameter) throw std::invalid_argument("unknown material parameter " + name);
+  spec.powder.*parameter->member = value;
+  if (wall) spec.wall.*parameter->member = value;
 }
 
 std::string describe_point(const CalibrateSettings& s, const std::vector<double>& x) {

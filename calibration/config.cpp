@@ -6,6 +6,7 @@
 
 #include "core/timestep.hpp"
 #include "io/job_size.hpp"
+#include "io/material_schema.hpp"
 
 namespace pb::calibration {
 
@@ -14,24 +15,6 @@ using io::MapReader;
 using io::Range;
 
 namespace {
-
-Material read_material(const std::string& name, const MapReader& m) {
-  m.allow_only({"density", "youngs_modulus", "poisson_ratio", "restitution", "sliding_friction",
-                "rolling_friction", "cohesion_energy_density", "cohesion_model"});
-  Material out;
-  out.name = name;
-  out.density = m.number("density", Range::positive());
-  out.youngs_modulus = m.number("youngs_modulus", Range::positive());
-  out.poisson_ratio = m.number("poisson_ratio", Range::half_open(0.0, 0.5));
-  out.restitution = m.number("restitution", Range::open_closed(0.0, 1.0));
-  out.sliding_friction = m.number("sliding_friction", Range::non_negative());
-  out.rolling_friction = m.number("rolling_friction", Range::non_negative());
-  out.cohesion_energy_density = m.number("cohesion_energy_density", Range::non_negative());
-  out.cohesion_model = m.choice("cohesion_model", {"sjkr", "sjkr2"}, "sjkr") == "sjkr2"
-                           ? CohesionModel::sjkr2
-                           : CohesionModel::sjkr;
-  return out;
-}
 
 struct Common {
   std::vector<std::pair<std::string, Material>> materials;
@@ -53,7 +36,7 @@ struct Common {
 Common read_common(const MapReader& root, const MapReader& wall_reader, std::string& wall_name) {
   Common c;
   for (const auto& [name, reader] : root.named_maps("materials"))
-    c.materials.emplace_back(name, read_material(name, reader));
+    c.materials.emplace_back(name, io::read_material(name, reader));
   if (c.materials.empty()) throw root.error("materials", "at least one material", "an empty map");
 
   const MapReader p = root.map("powder");

@@ -38,7 +38,7 @@ TimestepChoice choose_timestep(double given_timestep, double rayleigh_fraction,
     msg << "time step " << c.timestep << " s is " << 100.0 * c.fraction
         << " % of the Rayleigh time T_R = " << c.rayleigh_time << " s, above the customary "
         << 100.0 * policy.warn_fraction << " % and below the limit of " << 100.0 * policy.limit_fraction
-        << " % (the paper's own 4e-8 s is 16.6 % for its 13 um fines; timestep_rayleigh_fraction: 0.15 keeps "
+        << " % (the paper's own 4e-8 s is 16.6 % for its 13 µm fines; timestep_rayleigh_fraction: 0.15 keeps "
            "to the custom)";
     c.warning = msg.str();
   }

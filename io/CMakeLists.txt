@@ -1,6 +1,6 @@
 # I/O at the edge of the engine: YAML scene files, HDF5 particle states, JSON summaries.
 add_library(powderbed_io
-  input_error.cpp yaml_reader.cpp yaml_override.cpp
+  input_error.cpp yaml_reader.cpp yaml_override.cpp material_schema.cpp
   scene.cpp scene_objects.cpp scene_checks.cpp scene_build.cpp
   job_size.cpp hdf5_writer.cpp hdf5_reader.cpp snapshot_file.cpp checkpoint_file.cpp progress.cpp xdmf.cpp wall_mesh.cpp json_writer.cpp atomic_file.cpp version.cpp)
 target_include_directories(powderbed_io PUBLIC ${CMAKE_SOURCE_DIR})

@@ -1,5 +1,6 @@
 // Scene file: top-level keys, materials, domain, gravity and the time step.
 #include "io/scene.hpp"
+#include "io/material_schema.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,31 +18,12 @@ using detail::MaterialIndex;
 
 constexpr double degree = std::numbers::pi / 180.0;
 
-Material read_material(const std::string& name, const MapReader& m) {
-  m.allow_only({"density", "youngs_modulus", "poisson_ratio", "restitution", "sliding_friction",
-                "rolling_friction", "cohesion_energy_density", "cohesion_model", "rigid"});
-  Material out;
-  out.name = name;
-  out.density = m.number("density", Range::positive());
-  out.youngs_modulus = m.number("youngs_modulus", Range::positive());
-  out.poisson_ratio = m.number("poisson_ratio", Range::half_open(0.0, 0.5));
-  out.restitution = m.number("restitution", Range::open_closed(0.0, 1.0));
-  out.sliding_friction = m.number("sliding_friction", Range::non_negative());
-  out.rolling_friction = m.number("rolling_friction", Range::non_negative());
-  out.cohesion_energy_density = m.number("cohesion_energy_density", Range::non_negative());
-  out.cohesion_model = m.choice("cohesion_model", {"sjkr", "sjkr2"}, "sjkr") == "sjkr2"
-                           ? CohesionModel::sjkr2
-                           : CohesionModel::sjkr;
-  out.rigid = m.boolean_or("rigid", false);
-  return out;
-}
-
 MaterialIndex read_materials(const MapReader& root) {
   MaterialIndex index;
   const auto entries = root.named_maps("materials");
   if (entries.empty()) throw root.error("materials", "at least one material", "an empty map");
   for (const auto& [name, reader] : entries) {
-    index.materials.push_back(read_material(name, reader));
+    index.materials.push_back(read_material(name, reader, true));
     index.names.push_back(name);
     const Material& first = index.materials.front();
     const Material& m = index.materials.back();

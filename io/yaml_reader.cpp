@@ -275,10 +275,10 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
 
 // " (did you mean 'sliding_friction'?)" for the nearest allowed key, when it is near: a typo
 // changes a few characters, a third of the key at most.
-std::string nearest_key_hint(const std::string& name, std::initializer_list<const char*> allowed) {
+std::string nearest_key_hint(const std::string& name, const std::vector<std::string>& allowed) {
   std::string best;
   std::size_t best_distance = std::string::npos;
-  for (const char* a : allowed) {
+  for (const std::string& a : allowed) {
     const std::size_t d = edit_distance(name, a);
     if (d < best_distance) best_distance = d, best = a;
   }
@@ -288,14 +288,20 @@ std::string nearest_key_hint(const std::string& name, std::initializer_list<cons
 }  // namespace
 
 void MapReader::allow_only(std::initializer_list<const char*> allowed) const {
+  allow_only(std::vector<std::string>(allowed.begin(), allowed.end()));
+}
+
+void MapReader::allow_only(const std::vector<std::string>& allowed) const {
   std::set<std::string> seen;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string name = it->first.IsScalar() ? it->first.Scalar() : describe_node(it->first);
     const Location where = location_of(child_path(name), reported_node(it->first, it->second));
-    const bool known = std::any_of(allowed.begin(), allowed.end(),
-                                   [&](const char* a) { return name == a; });
-    if (!it->first.IsScalar() || !known)
-      throw InputError(where, "one of " + join(allowed), "unknown key '" + name + "'" + nearest_key_hint(name, allowed));
+    const bool known = std::find(allowed.begin(), allowed.end(), name) != allowed.end();
+    if (!it->first.IsScalar() || !known) {
+      std::string list;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw InputError(where, "one of " + list, "unknown key '" + name + "'" + nearest_key_hint(name, allowed));
+    }
     if (!seen.insert(name).second)
       throw InputError(where, "each key once", "'" + name + "' again");
   }

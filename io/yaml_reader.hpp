@@ -103,6 +103,7 @@ class MapReader {
 
   // Rejects every key not in `allowed` (call once per map, with its whole schema).
   void allow_only(std::initializer_list<const char*> allowed) const;
+  void allow_only(const std::vector<std::string>& allowed) const;
   bool has(const std::string& key) const;
   std::vector<std::string> keys() const;  // in file order
 

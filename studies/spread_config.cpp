@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "io/input_error.hpp"
+#include "io/material_schema.hpp"
 #include "studies/sweep_points.hpp"
 
 namespace pb::studies {
@@ -23,28 +24,6 @@ using io::MapReader;
 using io::Range;
 
 namespace {
-
-const char* const material_keys[] = {
-    "density",          "youngs_modulus",   "poisson_ratio",          "restitution",
-    "sliding_friction", "rolling_friction", "cohesion_energy_density"};
-
-// The same schema as a scene's materials (io/scene.cpp).
-Material read_material(const std::string& name, const MapReader& m) {
-  m.allow_only({"density", "youngs_modulus", "poisson_ratio", "restitution", "sliding_friction",
-                "rolling_friction", "cohesion_energy_density", "cohesion_model"});
-  Material out;
-  out.name = name;
-  out.density = m.number("density", Range::positive());
-  out.youngs_modulus = m.number("youngs_modulus", Range::positive());
-  out.poisson_ratio = m.number("poisson_ratio", Range::half_open(0.0, 0.5));
-  out.restitution = m.number("restitution", Range::open_closed(0.0, 1.0));
-  out.sliding_friction = m.number("sliding_friction", Range::non_negative());
-  out.rolling_friction = m.number("rolling_friction", Range::non_negative());
-  out.cohesion_energy_density = m.number("cohesion_energy_density", Range::non_negative());
-  out.cohesion_model = m.choice("cohesion_model", {"sjkr", "sjkr2"}, "sjkr") == "sjkr2" ? CohesionModel::sjkr2
-                                                                                        : CohesionModel::sjkr;
-  return out;
-}
 
 std::string significant(double x) {
   std::ostringstream s;
@@ -241,10 +220,7 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
   if (!doc.root.IsMap() || !doc.root["materials"].IsMap() || !doc.root["materials"]["powder"].IsMap())
     throw InputError(Location{doc.file, "materials.powder", 0},
                      "a materials.powder map for the calibration to set", "nothing");
-  std::string expected = "a material parameter (";
-  for (std::size_t k = 0; k < std::size(material_keys); ++k)
-    expected += (k ? ", " : "") + std::string(material_keys[k]);
-  expected += ")";
+  const std::string expected = "a material parameter (" + io::material_parameter_list() + ")";
   std::vector<std::string> keys;
   // The fitted parameters, and the ones the calibration held fixed (e.g. mu_r): the study must
   // run with the set the angles were matched with, not with its own file's values.
@@ -253,7 +229,8 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
     if (!j[group].is_object())
       throw InputError(Location{path, group, 0}, "an object of material parameters", j[group].type_name());
     for (const auto& [key, value] : j[group].items()) {
-      if (std::find(std::begin(material_keys), std::end(material_keys), key) == std::end(material_keys))
+      const io::MaterialParameter* parameter = io::find_material_parameter(key);
+      if (!parameter || key != parameter->key)
         throw InputError(Location{path, group + "." + key, 0}, expected, "'" + key + "'");
       // `powderbed calibrate` writes {"value": x, "std": ..., "lower": ..., "upper": ...}; a bare
       // number is accepted too (a hand-written set, or a fixed parameter).
@@ -300,9 +277,9 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   // Materials: powder (required) and wall (optional).
   const MapReader mats = root.map("materials");
   mats.allow_only({"powder", "wall"});
-  c.powder = read_material("powder", mats.map("powder"));
+  c.powder = io::read_material("powder", mats.map("powder"));
   if (mats.has("wall")) {
-    c.wall = read_material("wall", mats.map("wall"));
+    c.wall = io::read_material("wall", mats.map("wall"));
     c.wall_is_powder = false;
     if (c.wall.cohesion_model != c.powder.cohesion_model)
       throw mats.map("wall").error(
