@@ -256,6 +256,189 @@ std::vector<std::string> apply_calibration(io::YamlDocument& doc, const std::str
   return keys;
 }
 
+namespace {
+
+// Materials: powder (required) and wall (optional; the powder's material by default).
+void read_materials(const MapReader& root, SpreadConfig& c) {
+  const MapReader mats = root.map("materials");
+  mats.allow_only({"powder", "wall"});
+  c.powder = io::read_material("powder", mats.map("powder"));
+  if (mats.has("wall")) {
+    c.wall = io::read_material("wall", mats.map("wall"));
+    c.wall_is_powder = false;
+    if (c.wall.cohesion_model != c.powder.cohesion_model)
+      throw mats.map("wall").error(
+          "cohesion_model",
+          std::string("the powder's cohesion model (") + to_string(c.powder.cohesion_model) + ")",
+          to_string(c.wall.cohesion_model));
+  } else {
+    c.wall = c.powder;
+    c.wall.name = "wall";
+  }
+}
+
+void read_distribution(const MapReader& root, SpreadConfig& c) {
+  const MapReader dist = root.map("distribution");
+  dist.allow_only({"diameters", "number_fractions"});
+  c.diameters = dist.numbers("diameters", Range::positive());
+  c.number_fractions = dist.numbers("number_fractions", Range::closed(0.0, 1.0));
+  if (c.number_fractions.size() != c.diameters.size())
+    throw dist.error("number_fractions",
+                     "one fraction per diameter (" + std::to_string(c.diameters.size()) + ")",
+                     describe_node(dist.value("number_fractions")));
+  const double sum = std::accumulate(c.number_fractions.begin(), c.number_fractions.end(), 0.0);
+  if (std::abs(sum - 1.0) > 1e-6)
+    throw dist.error("number_fractions", "fractions summing to 1", "a sum of " + io::format_number(sum));
+}
+
+double smallest(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+double largest(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
+
+// Time step: exactly one of timestep / timestep_rayleigh_fraction, on the smallest particle; the
+// list skin and the overlap limit.
+void read_timestep(const MapReader& root, SpreadConfig& c) {
+  const bool given = root.has("timestep"), fraction = root.has("timestep_rayleigh_fraction");
+  if (given == fraction)
+    throw root.error(given ? "timestep_rayleigh_fraction" : "timestep",
+                     "exactly one of timestep, timestep_rayleigh_fraction", given ? "both" : "nothing");
+  const std::string key = given ? "timestep" : "timestep_rayleigh_fraction";
+  const double v = root.number(key, Range::positive());
+  try {
+    c.timestep = choose_timestep(given ? v : 0.0, given ? 0.0 : v, 0.5 * smallest(c.diameters), c.powder);
+  } catch (const std::invalid_argument& e) {
+    throw root.error(key, e.what());
+  }
+  c.skin = root.number_or("skin", 0.0, Range::positive());
+  c.max_overlap_fraction = root.number_or("max_overlap_fraction", 0.3, Range::open_closed(0.0, 1.0));
+}
+
+void read_crush(const MapReader& root, SpreadConfig& c) {
+  if (!root.has("crush")) return;
+  const MapReader m = root.map("crush");
+  m.allow_only({"remove", "max_particles"});
+  c.crush.remove = m.boolean_or("remove", true);
+  if (m.has("max_particles")) c.crush.max_particles = static_cast<std::size_t>(m.integer("max_particles", 0, 1000000));
+}
+
+// The fill's particle count: given, or as many as fill the reservoir's footprint to height_m at
+// the packing a settled bed of the powder reaches (0.56 for the paper's powder in its pocket).
+void read_fill_count(const MapReader& f, SpreadConfig& c) {
+  if (f.has("particles") == f.has("height_m"))
+    throw f.error(f.has("particles") ? "height_m" : "particles", "exactly one of particles, height_m",
+                  f.has("particles") ? "both" : "nothing");
+  if (f.has("particles")) {
+    c.particles = static_cast<std::size_t>(f.integer("particles", 1, 10000000));
+    return;
+  }
+  c.fill_height = f.number("height_m", Range::positive());
+  c.settled_packing = f.number_or("settled_packing", c.settled_packing, Range::open_closed(0.0, 0.74));
+  const double count = c.fill_height * c.geometry.accumulation_length * c.geometry.width_y * c.settled_packing /
+                       mean_particle_volume(c.diameters, c.number_fractions);
+  if (!(count >= 1.0 && count <= 1e7))
+    throw f.error("height_m", "a height holding 1 to 10 million particles", io::format_number(c.fill_height));
+  c.particles = static_cast<std::size_t>(std::llround(count));
+}
+
+void read_fill(const MapReader& root, SpreadConfig& c) {
+  const MapReader f = root.map("fill");
+  f.allow_only({"particles", "height_m", "settled_packing", "cloud_packing", "remove_spill",
+                "rest_energy_per_particle", "rest_window_s", "max_time_s"});
+  c.remove_spill = f.boolean_or("remove_spill", true);
+  read_fill_count(f, c);
+  c.cloud_packing = f.number_or("cloud_packing", 0.30, Range::open_closed(0.0, 0.35));
+  RestCriterion defaults;
+  defaults.max_time = 0.05;
+  RestCriterion r;
+  r.energy_per_particle = f.number_or("rest_energy_per_particle", defaults.energy_per_particle, Range::positive());
+  r.window = f.number_or("rest_window_s", defaults.window, Range::positive());
+  r.max_time = f.number_or("max_time_s", defaults.max_time, Range::positive());
+  if (!(r.max_time > r.window))
+    throw f.error("max_time_s", "a time above rest_window_s = " + io::format_number(r.window),
+                  io::format_number(r.max_time));
+  c.fill_rest = r;
+  // The cloud must fit under the domain's top.
+  const double d_max = largest(c.diameters);
+  const double mean_volume = mean_particle_volume(c.diameters, c.number_fractions);
+  const double area = c.geometry.accumulation_length * c.geometry.width_y;
+  const double height = static_cast<double>(c.particles) * mean_volume / (c.cloud_packing * area);
+  const double floor = c.geometry.reservoir == FeedstockReading::heap ? c.geometry.reservoir_depth : 0.0;
+  if (floor + height > c.geometry.height_z - d_max)
+    throw f.error(f.has("particles") ? "particles" : "height_m",
+                  "a cloud (" + io::format_number(height) + " m high at cloud_packing " +
+                      io::format_number(c.cloud_packing) + " from z = " + io::format_number(floor) +
+                      ") below the domain top height_z - largest diameter = " +
+                      io::format_number(c.geometry.height_z - d_max) + " m: fewer particles or a denser cloud",
+                  std::to_string(c.particles));
+}
+
+void read_heap_extractor(const MapReader& e, powder::ReposeExtractorOptions& x) {
+  e.allow_only({"points", "band_low", "band_high", "resolution_m", "point_window_m"});
+  x.points = static_cast<int>(e.has("points") ? e.integer("points", 2, 100) : 5);
+  x.band_low = e.number_or("band_low", x.band_low, Range::half_open(0.0, 1.0));
+  x.band_high = e.number_or("band_high", x.band_high, Range::open_closed(0.0, 1.0));
+  if (!(x.band_high > x.band_low)) throw e.error("band_high", "a fraction above band_low", io::format_number(x.band_high));
+  x.resolution = e.number_or("resolution_m", 0.0, Range::positive());
+  x.point_window = e.number_or("point_window_m", 0.0, Range::positive());
+}
+
+void read_analysis(const MapReader& root, SpreadConfig& c) {
+  if (root.has("analysis")) {
+    const MapReader a = root.map("analysis");
+    a.allow_only({"sub_regions", "surface_cell_m", "heap_window_m", "heap_sample_distance_m",
+                  "heap_min_displacement_m", "heap_min_particles", "heap_min_mass_kg",
+                  "heap_max_residual_diameters", "heap_face_margin_diameters", "plateau_tolerance_deg",
+                  "plateau_travel_m", "heap_extractor"});
+    SpreadAnalysisSettings& s = c.analysis;
+    if (a.has("sub_regions")) s.sub_regions = static_cast<int>(a.integer("sub_regions", 1, 10000));
+    s.surface_cell = a.number_or("surface_cell_m", 0.0, Range::positive());
+    s.heap_window = a.number_or("heap_window_m", s.heap_window, Range::positive());
+    s.heap_sample_distance = a.number_or("heap_sample_distance_m", s.heap_sample_distance, Range::positive());
+    s.heap_min_displacement = a.number_or("heap_min_displacement_m", 0.0, Range::positive());
+    read_heap_checks(a, s.heap_checks);
+    s.plateau.tolerance_deg =
+        a.number_or("plateau_tolerance_deg", s.plateau.tolerance_deg, Range::open_closed(0.0, 90.0));
+    s.plateau.travel = a.number_or("plateau_travel_m", s.plateau.travel, Range::positive());
+    if (a.has("heap_extractor")) read_heap_extractor(a.map("heap_extractor"), s.extractor);
+  }
+  if (!(c.analysis.heap_min_displacement > 0.0)) c.analysis.heap_min_displacement = c.mean_diameter();
+}
+
+// Every case's geometry must be buildable, and the periodic width must hold twice the
+// neighbour cell (the engine's requirement).
+void check_case_geometries(const MapReader& root, const SpreadConfig& c) {
+  for (double gap : c.layer_gaps) {
+    SpreadingGeometry g = c.geometry;
+    g.layer_gap = gap;
+    check_geometry(root, g, " (layer gap " + io::format_number(gap) + " m)");
+  }
+  const double d_max = largest(c.diameters);
+  const double skin = c.skin > 0.0 ? c.skin : 0.2 * smallest(c.diameters);
+  if (c.geometry.width_y < 2.0 * (d_max + skin)) {
+    Location where = root.location("geometry");
+    where.key = "geometry.width_y";
+    throw InputError(where, "a periodic width >= " + io::format_number(2.0 * (d_max + skin)) +
+                                " m (twice the largest diameter + skin)",
+                     io::format_number(c.geometry.width_y));
+  }
+}
+
+// Blade speeds x layer gaps x seeds; returns the cases per sweep point.
+std::size_t read_sweep_axes(const MapReader& sweep, SpreadConfig& c) {
+  sweep.allow_only({"blade_speeds_m_s", "layer_gaps_m", "seeds", "first_seed", "keys", "variants"});
+  c.blade_speeds = sweep.numbers("blade_speeds_m_s", Range::positive());
+  c.layer_gaps = sweep.numbers("layer_gaps_m", Range::positive());
+  check_distinct(sweep, "blade_speeds_m_s", c.blade_speeds);
+  check_distinct(sweep, "layer_gaps_m", c.layer_gaps);
+  c.seeds = read_seeds(sweep);
+  const std::size_t cases_per_point = c.blade_speeds.size() * c.layer_gaps.size() * c.seeds.size();
+  if (cases_per_point > max_spread_cases)
+    throw sweep.error("seeds", "a sweep of at most " + std::to_string(max_spread_cases) + " cases",
+                      std::to_string(cases_per_point) + " cases (speeds x gaps x seeds)");
+  return cases_per_point;
+}
+
+}  // namespace
+
 SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
   const MapReader root = MapReader::root(doc);
   root.allow_only({"description", "materials", "distribution", "geometry", "timestep",
@@ -273,182 +456,22 @@ SpreadConfig parse_spread_config(const io::YamlDocument& doc) {
     c.fill_yaml = io::to_yaml_text(copy);
   }
   if (root.has("description")) c.description = root.string("description");
-
-  // Materials: powder (required) and wall (optional).
-  const MapReader mats = root.map("materials");
-  mats.allow_only({"powder", "wall"});
-  c.powder = io::read_material("powder", mats.map("powder"));
-  if (mats.has("wall")) {
-    c.wall = io::read_material("wall", mats.map("wall"));
-    c.wall_is_powder = false;
-    if (c.wall.cohesion_model != c.powder.cohesion_model)
-      throw mats.map("wall").error(
-          "cohesion_model",
-          std::string("the powder's cohesion model (") + to_string(c.powder.cohesion_model) + ")",
-          to_string(c.wall.cohesion_model));
-  } else {
-    c.wall = c.powder;
-    c.wall.name = "wall";
-  }
-
-  // Size distribution.
-  const MapReader dist = root.map("distribution");
-  dist.allow_only({"diameters", "number_fractions"});
-  c.diameters = dist.numbers("diameters", Range::positive());
-  c.number_fractions = dist.numbers("number_fractions", Range::closed(0.0, 1.0));
-  if (c.number_fractions.size() != c.diameters.size())
-    throw dist.error("number_fractions",
-                     "one fraction per diameter (" + std::to_string(c.diameters.size()) + ")",
-                     describe_node(dist.value("number_fractions")));
-  const double sum = std::accumulate(c.number_fractions.begin(), c.number_fractions.end(), 0.0);
-  if (std::abs(sum - 1.0) > 1e-6)
-    throw dist.error("number_fractions", "fractions summing to 1", "a sum of " + io::format_number(sum));
-  const double d_min = *std::min_element(c.diameters.begin(), c.diameters.end());
-  const double d_max = *std::max_element(c.diameters.begin(), c.diameters.end());
-
+  read_materials(root, c);
+  read_distribution(root, c);
   c.geometry = read_geometry(root);
-
-  // Time step: exactly one of timestep / timestep_rayleigh_fraction, on the smallest particle.
-  const bool given = root.has("timestep"), fraction = root.has("timestep_rayleigh_fraction");
-  if (given == fraction)
-    throw root.error(given ? "timestep_rayleigh_fraction" : "timestep",
-                     "exactly one of timestep, timestep_rayleigh_fraction", given ? "both" : "nothing");
-  {
-    const std::string key = given ? "timestep" : "timestep_rayleigh_fraction";
-    const double v = root.number(key, Range::positive());
-    try {
-      c.timestep = choose_timestep(given ? v : 0.0, given ? 0.0 : v, 0.5 * d_min, c.powder);
-    } catch (const std::invalid_argument& e) {
-      throw root.error(key, e.what());
-    }
-  }
-  c.skin = root.number_or("skin", 0.0, Range::positive());
-  c.max_overlap_fraction = root.number_or("max_overlap_fraction", 0.3, Range::open_closed(0.0, 1.0));
-
-  if (root.has("crush")) {
-    const MapReader m = root.map("crush");
-    m.allow_only({"remove", "max_particles"});
-    c.crush.remove = m.boolean_or("remove", true);
-    if (m.has("max_particles"))
-      c.crush.max_particles = static_cast<std::size_t>(m.integer("max_particles", 0, 1000000));
-  }
-
-  // Fill.
-  {
-    const MapReader f = root.map("fill");
-    f.allow_only({"particles", "height_m", "settled_packing", "cloud_packing", "remove_spill",
-                  "rest_energy_per_particle", "rest_window_s", "max_time_s"});
-    c.remove_spill = f.boolean_or("remove_spill", true);
-    if (f.has("particles") == f.has("height_m"))
-      throw f.error(f.has("particles") ? "height_m" : "particles", "exactly one of particles, height_m",
-                    f.has("particles") ? "both" : "nothing");
-    if (f.has("particles")) {
-      c.particles = static_cast<std::size_t>(f.integer("particles", 1, 10000000));
-    } else {
-      // As many particles as fill the reservoir's footprint to this height at the packing
-      // a settled bed of the powder reaches (0.56 for the paper's powder in its pocket).
-      c.fill_height = f.number("height_m", Range::positive());
-      c.settled_packing = f.number_or("settled_packing", c.settled_packing, Range::open_closed(0.0, 0.74));
-      const double count = c.fill_height * c.geometry.accumulation_length * c.geometry.width_y *
-                           c.settled_packing / mean_particle_volume(c.diameters, c.number_fractions);
-      if (!(count >= 1.0 && count <= 1e7))
-        throw f.error("height_m", "a height holding 1 to 10 million particles", io::format_number(c.fill_height));
-      c.particles = static_cast<std::size_t>(std::llround(count));
-    }
-    c.cloud_packing = f.number_or("cloud_packing", 0.30, Range::open_closed(0.0, 0.35));
-    RestCriterion defaults;
-    defaults.max_time = 0.05;
-    RestCriterion r;
-    r.energy_per_particle =
-        f.number_or("rest_energy_per_particle", defaults.energy_per_particle, Range::positive());
-    r.window = f.number_or("rest_window_s", defaults.window, Range::positive());
-    r.max_time = f.number_or("max_time_s", defaults.max_time, Range::positive());
-    if (!(r.max_time > r.window))
-      throw f.error("max_time_s", "a time above rest_window_s = " + io::format_number(r.window),
-                    io::format_number(r.max_time));
-    c.fill_rest = r;
-    // The cloud must fit under the domain's top.
-    const double mean_volume = mean_particle_volume(c.diameters, c.number_fractions);
-    const double area = c.geometry.accumulation_length * c.geometry.width_y;
-    const double height = static_cast<double>(c.particles) * mean_volume / (c.cloud_packing * area);
-    const double floor = c.geometry.reservoir == FeedstockReading::heap ? c.geometry.reservoir_depth : 0.0;
-    if (floor + height > c.geometry.height_z - d_max)
-      throw f.error(
-          f.has("particles") ? "particles" : "height_m",
-          "a cloud (" + io::format_number(height) + " m high at cloud_packing " +
-              io::format_number(c.cloud_packing) + " from z = " + io::format_number(floor) +
-              ") below the domain top height_z - largest diameter = " +
-              io::format_number(c.geometry.height_z - d_max) + " m: fewer particles or a denser cloud",
-          std::to_string(c.particles));
-  }
+  read_timestep(root, c);
+  read_crush(root, c);
+  read_fill(root, c);
   c.relax_rest = root.has("relax") ? read_rest(root.map("relax"), RestCriterion{}) : RestCriterion{};
-
-  // Analysis.
-  if (root.has("analysis")) {
-    const MapReader a = root.map("analysis");
-    a.allow_only({"sub_regions", "surface_cell_m", "heap_window_m", "heap_sample_distance_m",
-                  "heap_min_displacement_m", "heap_min_particles", "heap_min_mass_kg",
-                  "heap_max_residual_diameters", "heap_face_margin_diameters", "plateau_tolerance_deg",
-                  "plateau_travel_m", "heap_extractor"});
-    SpreadAnalysisSettings& s = c.analysis;
-    if (a.has("sub_regions")) s.sub_regions = static_cast<int>(a.integer("sub_regions", 1, 10000));
-    s.surface_cell = a.number_or("surface_cell_m", 0.0, Range::positive());
-    s.heap_window = a.number_or("heap_window_m", s.heap_window, Range::positive());
-    s.heap_sample_distance = a.number_or("heap_sample_distance_m", s.heap_sample_distance, Range::positive());
-    s.heap_min_displacement = a.number_or("heap_min_displacement_m", 0.0, Range::positive());
-    read_heap_checks(a, s.heap_checks);
-    s.plateau.tolerance_deg =
-        a.number_or("plateau_tolerance_deg", s.plateau.tolerance_deg, Range::open_closed(0.0, 90.0));
-    s.plateau.travel = a.number_or("plateau_travel_m", s.plateau.travel, Range::positive());
-    if (a.has("heap_extractor")) {
-      const MapReader e = a.map("heap_extractor");
-      e.allow_only({"points", "band_low", "band_high", "resolution_m", "point_window_m"});
-      s.extractor.points = static_cast<int>(e.has("points") ? e.integer("points", 2, 100) : 5);
-      s.extractor.band_low = e.number_or("band_low", s.extractor.band_low, Range::half_open(0.0, 1.0));
-      s.extractor.band_high = e.number_or("band_high", s.extractor.band_high, Range::open_closed(0.0, 1.0));
-      if (!(s.extractor.band_high > s.extractor.band_low))
-        throw e.error("band_high", "a fraction above band_low", io::format_number(s.extractor.band_high));
-      s.extractor.resolution = e.number_or("resolution_m", 0.0, Range::positive());
-      s.extractor.point_window = e.number_or("point_window_m", 0.0, Range::positive());
-    }
-  }
-  if (!(c.analysis.heap_min_displacement > 0.0)) c.analysis.heap_min_displacement = c.mean_diameter();
-
+  read_analysis(root, c);
   if (root.has("output")) {
     const MapReader o = root.map("output");
     o.allow_only({"snapshot_interval_s"});
     c.snapshot_interval = o.number_or("snapshot_interval_s", 0.0, Range::positive());
   }
-
-  // Sweep.
   const MapReader sweep = root.map("sweep");
-  sweep.allow_only({"blade_speeds_m_s", "layer_gaps_m", "seeds", "first_seed", "keys", "variants"});
-  c.blade_speeds = sweep.numbers("blade_speeds_m_s", Range::positive());
-  c.layer_gaps = sweep.numbers("layer_gaps_m", Range::positive());
-  check_distinct(sweep, "blade_speeds_m_s", c.blade_speeds);
-  check_distinct(sweep, "layer_gaps_m", c.layer_gaps);
-  c.seeds = read_seeds(sweep);
-  const std::size_t cases_per_point = c.blade_speeds.size() * c.layer_gaps.size() * c.seeds.size();
-  if (cases_per_point > max_spread_cases)
-    throw sweep.error("seeds", "a sweep of at most " + std::to_string(max_spread_cases) + " cases",
-                      std::to_string(cases_per_point) + " cases (speeds x gaps x seeds)");
-
-  // Every case's geometry must be buildable.
-  for (double gap : c.layer_gaps) {
-    SpreadingGeometry g = c.geometry;
-    g.layer_gap = gap;
-    check_geometry(root, g, " (layer gap " + io::format_number(gap) + " m)");
-  }
-  // The periodic width must hold twice the neighbour cell (the engine's requirement).
-  const double skin = c.skin > 0.0 ? c.skin : 0.2 * d_min;
-  if (c.geometry.width_y < 2.0 * (d_max + skin)) {
-    Location where = root.location("geometry");
-    where.key = "geometry.width_y";
-    throw InputError(where,
-                     "a periodic width >= " + io::format_number(2.0 * (d_max + skin)) +
-                         " m (twice the largest diameter + skin)",
-                     io::format_number(c.geometry.width_y));
-  }
+  const std::size_t cases_per_point = read_sweep_axes(sweep, c);
+  check_case_geometries(root, c);
   // The other swept keys: each point is this study with its settings, read by this schema.
   c.points = read_sweep_points(doc, sweep, cases_per_point);
   return c;
