@@ -181,6 +181,79 @@ ReposeConfig load_repose_config(const std::string& path, const std::vector<io::A
   return parse_repose_config(doc);
 }
 
+namespace {
+
+void read_layer(const MapReader& m, const powder::PowderSpec& powder, SlipLayer& l) {
+  m.allow_only({"thickness_diameters", "length_diameters", "width_diameters", "periodic", "packing",
+                "bulk_packing", "gap_diameters"});
+  l.thickness_diameters = m.number_or("thickness_diameters", l.thickness_diameters, Range::positive());
+  l.length_diameters = m.number_or("length_diameters", l.length_diameters, Range::positive());
+  l.width_diameters = m.number_or("width_diameters", l.width_diameters, Range::positive());
+  if (m.has("periodic")) {
+    const YAML::Node v = m.value("periodic");
+    bool px = false, py = false;
+    if (!v.IsSequence() || v.size() != 2 || !YAML::convert<bool>::decode(v[0], px) ||
+        !YAML::convert<bool>::decode(v[1], py))
+      throw m.error("periodic", "a list of 2 booleans [x, y]", io::describe_node(v));
+    l.periodic_x = px;
+    l.periodic_y = py;
+  }
+  l.packing = m.number_or("packing", l.packing, {0.0, 0.5, false, false});
+  l.bulk_packing = m.number_or("bulk_packing", l.bulk_packing, {0.0, 0.75, false, false});
+  l.gap_diameters = m.number_or("gap_diameters", l.gap_diameters, Range::non_negative());
+  // The engine needs a periodic length of at least twice its neighbour cell.
+  const double d_mean = powder.mean_diameter();
+  const double cell = powder.largest_diameter() + 0.2 * powder.smallest_diameter();
+  const double need = 2.0 * cell / d_mean;
+  if (l.periodic_x && l.length_diameters < need)
+    throw m.error("length_diameters", "at least " + io::format_number(std::ceil(need)) +
+                                          " mean diameters along a periodic axis (twice the neighbour cell)",
+                  io::format_number(l.length_diameters));
+  if (l.periodic_y && l.width_diameters < need)
+    throw m.error("width_diameters", "at least " + io::format_number(std::ceil(need)) +
+                                         " mean diameters along a periodic axis (twice the neighbour cell)",
+                  io::format_number(l.width_diameters));
+}
+
+void read_uniform_slip(const MapReader& r, UniformSlipSpec& u) {
+  r.allow_only({"rate_deg_per_s", "start_deg", "max_deg", "approach_rate_deg_per_s", "approach_margin_deg",
+                "velocity", "velocity_threshold", "forget_contact_history", "velocity_window", "moved_fraction", "distance_diameters"});
+  u.rate_deg_per_s = r.number_or("rate_deg_per_s", u.rate_deg_per_s, Range::positive());
+  u.start_deg = r.number_or("start_deg", u.start_deg, Range::half_open(0.0, 90.0));
+  u.approach_rate_deg_per_s = r.number_or("approach_rate_deg_per_s", u.approach_rate_deg_per_s, Range::non_negative());
+  u.approach_margin_deg = r.number_or("approach_margin_deg", u.approach_margin_deg, Range::positive());
+  u.max_deg = r.number_or("max_deg", u.max_deg, Range::open_closed(0.0, 90.0));
+  if (!(u.max_deg > u.start_deg))
+    throw r.error("max_deg", "an angle above start_deg (" + io::format_number(u.start_deg) + ")",
+                  io::format_number(u.max_deg));
+  u.velocity = r.choice("velocity", {"mean", "median"}, u.velocity == UniformSlipSpec::Velocity::mean ? "mean" : "median") == "mean"
+                   ? UniformSlipSpec::Velocity::mean
+                   : UniformSlipSpec::Velocity::median;
+  u.velocity_threshold = r.number_or("velocity_threshold", u.velocity_threshold, Range::positive());
+  u.velocity_window = r.number_or("velocity_window", u.velocity_window, Range::non_negative());
+  u.moved_fraction = r.number_or("moved_fraction", u.moved_fraction, Range::open_closed(0.0, 1.0));
+  u.forget_contact_history = r.boolean_or("forget_contact_history", u.forget_contact_history);
+  u.distance_diameters = r.number_or("distance_diameters", u.distance_diameters, Range::positive());
+}
+
+void read_creep_onset(const MapReader& b, CreepOnsetSpec& c) {
+  b.allow_only({"enabled", "slip_distance_diameters", "slip_velocity", "low_deg", "high_deg", "tolerance_deg",
+                "trial_rate_deg_per_s", "hold_time"});
+  c.enabled = b.boolean_or("enabled", c.enabled);
+  c.slip_distance_diameters = b.number_or("slip_distance_diameters", c.slip_distance_diameters, Range::positive());
+  c.slip_velocity = b.number_or("slip_velocity", c.slip_velocity, Range::non_negative());
+  c.low_deg = b.number_or("low_deg", c.low_deg, Range::half_open(0.0, 90.0));
+  c.high_deg = b.number_or("high_deg", c.high_deg, Range::open_closed(0.0, 90.0));
+  if (!(c.high_deg > c.low_deg))
+    throw b.error("high_deg", "an angle above low_deg (" + io::format_number(c.low_deg) + ")",
+                  io::format_number(c.high_deg));
+  c.tolerance_deg = b.number_or("tolerance_deg", c.tolerance_deg, Range::positive());
+  c.trial_rate_deg_per_s = b.number_or("trial_rate_deg_per_s", c.trial_rate_deg_per_s, Range::non_negative());
+  c.hold_time = b.number_or("hold_time", c.hold_time, Range::positive());
+}
+
+}  // namespace
+
 SlipConfig parse_slip_config(const io::YamlDocument& doc) {
   const MapReader root = MapReader::root(doc);
   root.allow_only({"description", "materials", "powder", "timestep", "timestep_rayleigh_fraction", "seed",
@@ -197,83 +270,14 @@ SlipConfig parse_slip_config(const io::YamlDocument& doc) {
   SlipSetup& s = out.setup;
   s.plate_surface = plate.choice("surface", {"smooth", "glued_layer"}, "glued_layer") == "smooth" ? PlateSurface::smooth
                                                                                           : PlateSurface::glued_layer;
-  const double d_mean = out.powder.mean_diameter();
-  if (root.has("layer")) {
-    const MapReader m = root.map("layer");
-    m.allow_only({"thickness_diameters", "length_diameters", "width_diameters", "periodic", "packing",
-                  "bulk_packing", "gap_diameters"});
-    SlipLayer& l = s.layer;
-    l.thickness_diameters = m.number_or("thickness_diameters", l.thickness_diameters, Range::positive());
-    l.length_diameters = m.number_or("length_diameters", l.length_diameters, Range::positive());
-    l.width_diameters = m.number_or("width_diameters", l.width_diameters, Range::positive());
-    if (m.has("periodic")) {
-      const YAML::Node v = m.value("periodic");
-      bool px = false, py = false;
-      if (!v.IsSequence() || v.size() != 2 || !YAML::convert<bool>::decode(v[0], px) ||
-          !YAML::convert<bool>::decode(v[1], py))
-        throw m.error("periodic", "a list of 2 booleans [x, y]", io::describe_node(v));
-      l.periodic_x = px;
-      l.periodic_y = py;
-    }
-    l.packing = m.number_or("packing", l.packing, {0.0, 0.5, false, false});
-    l.bulk_packing = m.number_or("bulk_packing", l.bulk_packing, {0.0, 0.75, false, false});
-    l.gap_diameters = m.number_or("gap_diameters", l.gap_diameters, Range::non_negative());
-    // The engine needs a periodic length of at least twice its neighbour cell.
-    const double cell = out.powder.largest_diameter() + 0.2 * out.powder.smallest_diameter();
-    const double need = 2.0 * cell / d_mean;
-    if (l.periodic_x && l.length_diameters < need)
-      throw m.error("length_diameters", "at least " + io::format_number(std::ceil(need)) +
-                                            " mean diameters along a periodic axis (twice the neighbour cell)",
-                    io::format_number(l.length_diameters));
-    if (l.periodic_y && l.width_diameters < need)
-      throw m.error("width_diameters", "at least " + io::format_number(std::ceil(need)) +
-                                           " mean diameters along a periodic axis (twice the neighbour cell)",
-                    io::format_number(l.width_diameters));
-  }
+  if (root.has("layer")) read_layer(root.map("layer"), out.powder, s.layer);
   s.settle = read_settle(root, s.settle);
   if (root.has("onset")) {
     const MapReader m = root.map("onset");
     m.allow_only({"check_interval", "uniform_slip", "creep_onset"});
     s.check_interval = m.number_or("check_interval", s.check_interval, Range::positive());
-    if (m.has("uniform_slip")) {
-      const MapReader r = m.map("uniform_slip");
-      r.allow_only({"rate_deg_per_s", "start_deg", "max_deg", "approach_rate_deg_per_s", "approach_margin_deg",
-                    "velocity", "velocity_threshold", "forget_contact_history", "velocity_window", "moved_fraction", "distance_diameters"});
-      UniformSlipSpec& u = s.uniform;
-      u.rate_deg_per_s = r.number_or("rate_deg_per_s", u.rate_deg_per_s, Range::positive());
-      u.start_deg = r.number_or("start_deg", u.start_deg, Range::half_open(0.0, 90.0));
-      u.approach_rate_deg_per_s = r.number_or("approach_rate_deg_per_s", u.approach_rate_deg_per_s, Range::non_negative());
-      u.approach_margin_deg = r.number_or("approach_margin_deg", u.approach_margin_deg, Range::positive());
-      u.max_deg = r.number_or("max_deg", u.max_deg, Range::open_closed(0.0, 90.0));
-      if (!(u.max_deg > u.start_deg))
-        throw r.error("max_deg", "an angle above start_deg (" + io::format_number(u.start_deg) + ")",
-                      io::format_number(u.max_deg));
-      u.velocity = r.choice("velocity", {"mean", "median"}, u.velocity == UniformSlipSpec::Velocity::mean ? "mean" : "median") == "mean"
-                       ? UniformSlipSpec::Velocity::mean
-                       : UniformSlipSpec::Velocity::median;
-      u.velocity_threshold = r.number_or("velocity_threshold", u.velocity_threshold, Range::positive());
-      u.velocity_window = r.number_or("velocity_window", u.velocity_window, Range::non_negative());
-      u.moved_fraction = r.number_or("moved_fraction", u.moved_fraction, Range::open_closed(0.0, 1.0));
-      u.forget_contact_history = r.boolean_or("forget_contact_history", u.forget_contact_history);
-      u.distance_diameters = r.number_or("distance_diameters", u.distance_diameters, Range::positive());
-    }
-    if (m.has("creep_onset")) {
-      const MapReader b = m.map("creep_onset");
-      b.allow_only({"enabled", "slip_distance_diameters", "slip_velocity", "low_deg", "high_deg", "tolerance_deg",
-                    "trial_rate_deg_per_s", "hold_time"});
-      CreepOnsetSpec& c = s.creep;
-      c.enabled = b.boolean_or("enabled", c.enabled);
-      c.slip_distance_diameters = b.number_or("slip_distance_diameters", c.slip_distance_diameters, Range::positive());
-      c.slip_velocity = b.number_or("slip_velocity", c.slip_velocity, Range::non_negative());
-      c.low_deg = b.number_or("low_deg", c.low_deg, Range::half_open(0.0, 90.0));
-      c.high_deg = b.number_or("high_deg", c.high_deg, Range::open_closed(0.0, 90.0));
-      if (!(c.high_deg > c.low_deg))
-        throw b.error("high_deg", "an angle above low_deg (" + io::format_number(c.low_deg) + ")",
-                      io::format_number(c.high_deg));
-      c.tolerance_deg = b.number_or("tolerance_deg", c.tolerance_deg, Range::positive());
-      c.trial_rate_deg_per_s = b.number_or("trial_rate_deg_per_s", c.trial_rate_deg_per_s, Range::non_negative());
-      c.hold_time = b.number_or("hold_time", c.hold_time, Range::positive());
-    }
+    if (m.has("uniform_slip")) read_uniform_slip(m.map("uniform_slip"), s.uniform);
+    if (m.has("creep_onset")) read_creep_onset(m.map("creep_onset"), s.creep);
   }
   check(root, s);
   io::check_particle_memory(static_cast<double>(slip_particle_count(out.powder, s)), root.location("layer"),
