@@ -30,6 +30,7 @@
 #include "apps/cli_checks.hpp"
 #include "apps/cli_options.hpp"
 #include "apps/machine_load.hpp"
+#include "io/json_writer.hpp"
 #include "io/material_schema.hpp"
 #include "apps/command_log.hpp"
 #include "apps/commands.hpp"
@@ -468,9 +469,7 @@ void run_bench(BenchOptions o) {
   if (!o.json_path.empty()) {
     const fs::path p(o.json_path);
     if (p.has_parent_path()) fs::create_directories(p.parent_path());
-    const std::string tmp = o.json_path + ".tmp";
-    std::ofstream(tmp) << doc.dump(2) << "\n";
-    fs::rename(tmp, o.json_path);
+    io::write_json_file(o.json_path, doc);  // through path.tmp, as every result
     std::cout << "bench: wrote " << o.json_path << "\n";
   }
 }
