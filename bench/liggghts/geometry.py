@@ -40,7 +40,8 @@ FIELDS = (
     ("blade_overrun", 275e-6),
 )
 
-# studies/spreading_geometry.cpp, paper_powder(), in the order bed_fingerprint mixes them:
+# powder/powder.cpp, paper_powder(), in the order bed_fingerprint mixes them (the order of
+# io/material_schema.cpp's table):
 # density, youngs_modulus, poisson_ratio, restitution, sliding_friction, rolling_friction,
 # cohesion_energy_density.
 POWDER = (9187.0, 0.2e9, 0.3, 0.7, 0.7, 0.15, 9e4)
