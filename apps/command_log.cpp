@@ -36,15 +36,6 @@ int launcher_rank() {
   return -1;
 }
 
-std::string local_time_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm t{};
-  localtime_r(&now, &t);
-  char text[64];
-  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S %z", &t);
-  return text;
-}
-
 std::string header_line(int rank) {
   std::string h = "powderbed log: " + local_time_now() + ", powderbed " + version() + " (git " + git_revision() + ")";
   if (rank >= 0) h += ", MPI rank " + std::to_string(rank);

@@ -36,13 +36,21 @@ void set_command_line(int argc, char** argv) {
 
 const std::string& command_line() { return recorded_command_line; }
 
-std::string utc_time_now() {
+namespace {
+std::string time_now(bool utc, const char* format) {
   const std::time_t now = std::time(nullptr);
   std::tm t{};
-  gmtime_r(&now, &t);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &t);
+  if (utc)
+    gmtime_r(&now, &t);
+  else
+    localtime_r(&now, &t);
+  char text[64];
+  std::strftime(text, sizeof text, format, &t);
   return text;
 }
+}  // namespace
+
+std::string utc_time_now() { return time_now(true, "%Y-%m-%dT%H:%M:%SZ"); }
+std::string local_time_now() { return time_now(false, "%Y-%m-%d %H:%M:%S %z"); }
 
 }  // namespace pb

@@ -15,5 +15,7 @@ const std::string& command_line();
 
 // The wall-clock time now in UTC as ISO 8601, e.g. "2026-12-21T23:22:52Z": when a result was written.
 std::string utc_time_now();
+// The local time now with its offset, e.g. "2026-12-21 23:22:52 +0000": a log's header.
+std::string local_time_now();
 
 }  // namespace pb
