@@ -33,6 +33,7 @@
 #include "io/hdf5_writer.hpp"
 #include "io/scene.hpp"
 #include "support/files.hpp"
+#include "support/scenes.hpp"
 
 namespace fs = std::filesystem;
 using pbtest::read_text;
@@ -42,31 +43,7 @@ namespace {
 constexpr double row_timeout_s = 10.0;   // a row's child is killed after this (a refusal takes 0.1 s)
 constexpr double table_budget_s = 90.0;  // the whole of FuzzTable (about 0.1-0.5 s a row)
 
-// 20 particles dropped onto a floor (as tests/test_cli_run.cpp): a valid scene that the rows break.
-const char* const tiny_scene = R"(# 20 particles dropped onto a floor
-materials:
-  powder:
-    density: 9187
-    youngs_modulus: 2.0e8
-    poisson_ratio: 0.3
-    restitution: 0.7
-    sliding_friction: 0.7
-    rolling_friction: 0.15
-    cohesion_energy_density: 9.0e4
-domain: {min: [0, 0, 0], max: [3.0e-4, 3.0e-4, 3.0e-4]}
-gravity: [0, 0, -9.81]
-timestep_rayleigh_fraction: 0.15
-duration: 2.0e-4
-walls:
-  - {type: plane, point: [0, 0, 0], normal: [0, 0, 1]}
-insert:
-  - count: 20
-    region: {min: [0, 0, 0], max: [3.0e-4, 3.0e-4, 2.0e-4]}
-    diameters: [2.0e-5, 3.0e-5]
-    number_fractions: [0.5, 0.5]
-    seed: 3
-    material: powder
-)";
+using pbtest::tiny_scene;
 
 std::string source_dir() { return POWDERBED_SOURCE_DIR; }
 

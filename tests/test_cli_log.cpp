@@ -18,26 +18,14 @@
 #include <vector>
 
 #include "support/files.hpp"
+#include "support/scenes.hpp"
 #include "support/spread_micro.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-// 20 particles dropped onto a floor: a run of a fraction of a second.
-const char* const tiny_scene = R"(materials:
-  powder: {density: 9187, youngs_modulus: 2.0e8, poisson_ratio: 0.3, restitution: 0.7,
-           sliding_friction: 0.7, rolling_friction: 0.15, cohesion_energy_density: 9.0e4}
-domain: {min: [0, 0, 0], max: [3.0e-4, 3.0e-4, 3.0e-4]}
-gravity: [0, 0, -9.81]
-timestep_rayleigh_fraction: 0.15
-duration: 2.0e-4
-walls:
-  - {type: plane, point: [0, 0, 0], normal: [0, 0, 1]}
-insert:
-  - {count: 20, region: {min: [0, 0, 0], max: [3.0e-4, 3.0e-4, 2.0e-4]}, diameters: [2.0e-5, 3.0e-5],
-     number_fractions: [0.5, 0.5], seed: 3, material: powder}
-)";
+using pbtest::tiny_scene;
 
 using pbtest::read_text;
 

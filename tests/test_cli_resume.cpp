@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "support/scenes.hpp"
 #include "support/checkpoint_label.hpp"
 #include "support/files.hpp"
 #include "io/hdf5_writer.hpp"
@@ -24,16 +25,7 @@ namespace {
 
 // 1000 cohesive particles poured onto a floor (periodic along y) and pushed by a moving wall, with
 // snapshots: about five seconds on one thread, so that a kill lands in the middle.
-const char* const pour_scene = R"(materials:
-  powder:
-    density: 9187
-    youngs_modulus: 2.0e8
-    poisson_ratio: 0.3
-    restitution: 0.7
-    sliding_friction: 0.7
-    rolling_friction: 0.15
-    cohesion_energy_density: 9.0e4
-domain: {min: [0, 0, 0], max: [6.0e-4, 3.0e-4, 6.0e-4], periodic: [false, true, false]}
+const std::string pour_scene = "materials:\n" + pbtest::paper_powder_entry + R"(domain: {min: [0, 0, 0], max: [6.0e-4, 3.0e-4, 6.0e-4], periodic: [false, true, false]}
 gravity: [0, 0, -9.81]
 timestep_rayleigh_fraction: 0.15
 duration: 3.0e-3

@@ -9,6 +9,7 @@
 #include <optional>
 #include <sstream>
 
+#include "support/scenes.hpp"
 #include "core/timestep.hpp"
 #include "io/scene.hpp"
 #include "io/yaml_reader.hpp"
@@ -18,16 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Line numbers in the comments are the ones the broken cases below refer to.
-const char* const valid_scene = R"(materials:
-  powder:
-    density: 9187
-    youngs_modulus: 2.0e8
-    poisson_ratio: 0.3
-    restitution: 0.7
-    sliding_friction: 0.7
-    rolling_friction: 0.15
-    cohesion_energy_density: 9.0e4
-  plate:
+const std::string valid_scene = "materials:\n" + pbtest::paper_powder_entry + R"(  plate:
     density: 7800
     youngs_modulus: 2.0e11
     poisson_ratio: 0.28
