@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_options.hpp"
+#include "apps/experiment_command.hpp"
 #include "apps/machine_load.hpp"
 #include "apps/command_log.hpp"
 #include "apps/calibration_commands.hpp"
@@ -25,14 +26,7 @@ namespace fs = std::filesystem;
 namespace pb::app {
 namespace {
 
-struct ReposeOptions {
-  std::string config;
-  std::string out;
-  std::vector<std::string> overrides;
-  int threads = 0;
-  bool quiet = false;
-  double progress_interval = 10.0;
-};
+using ReposeOptions = ExperimentOptions;
 
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 
@@ -93,10 +87,7 @@ nlohmann::json make_summary(const ReposeOptions& o, const calibration::ReposeCon
 
 void run(const ReposeOptions& o) {
   const calibration::ReposeConfig c = calibration::load_repose_config(o.config, io::command_line_assignments(o.overrides));
-  check_output_dir(o.out);
-  start_command_log(o.out, o.progress_interval);
-  fs::create_directories(o.out);  // now, so that DIR/log.txt follows the experiment as it runs
-  omp_set_num_threads(threads_to_use(o.threads));
+  open_experiment_output(o);
   const std::size_t count = calibration::repose_particle_count(c.powder, c.setup);
   if (!o.quiet)
     std::fprintf(stderr, "powderbed: repose: %zu particles over a %.4g mm base, seed %llu, %d thread(s)\n", count,
@@ -131,13 +122,9 @@ void run(const ReposeOptions& o) {
 }  // namespace
 
 void add_repose_command(CLI::App& app) {
-  auto o = std::make_shared<ReposeOptions>();
+  auto o = std::make_shared<ExperimentOptions>();
   CLI::App* cmd = app.add_subcommand("repose", "Angle of repose by the cloud method; write DIR/summary.json, DIR/final.h5");
-  cmd->add_option("config", o->config, "Repose config (YAML, SI units), e.g. data/paper/repose.yaml")->required();
-  add_out_option(cmd, o->out, "Output directory (created after the config is validated)");
-  add_set_option(cmd, o->overrides, "materials.powder.sliding_friction=0.5");
-  add_threads_option(cmd, o->threads);
-  add_progress_options(cmd, o->quiet, o->progress_interval);
+  add_experiment_options(cmd, *o, "Repose", "data/paper/repose.yaml");
   cmd->callback([o] { run(*o); });
 }
 

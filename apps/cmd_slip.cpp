@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/cli_options.hpp"
+#include "apps/experiment_command.hpp"
 #include "apps/machine_load.hpp"
 #include "apps/command_log.hpp"
 #include "apps/calibration_commands.hpp"
@@ -23,14 +24,7 @@ namespace fs = std::filesystem;
 namespace pb::app {
 namespace {
 
-struct SlipOptions {
-  std::string config;
-  std::string out;
-  std::vector<std::string> overrides;
-  int threads = 0;
-  bool quiet = false;
-  double progress_interval = 10.0;
-};
+using SlipOptions = ExperimentOptions;
 
 // The ramp's samples as columns (one array per quantity).
 nlohmann::json history_columns(const std::vector<calibration::SlipSample>& h) {
@@ -114,21 +108,14 @@ nlohmann::json make_summary(const SlipOptions& o, const calibration::SlipConfig&
 
 void run(const SlipOptions& o) {
   const calibration::SlipConfig c = calibration::load_slip_config(o.config, io::command_line_assignments(o.overrides));
-  check_output_dir(o.out);
-  start_command_log(o.out, o.progress_interval);
-  fs::create_directories(o.out);  // now, so that DIR/log.txt follows the experiment as it runs
-  omp_set_num_threads(threads_to_use(o.threads));
+  open_experiment_output(o);
   if (!o.quiet)
     std::fprintf(stderr, "powderbed: slip: %zu particles, %.3g mean diameters thick, seed %llu, %d thread(s)\n",
                  calibration::slip_particle_count(c.powder, c.setup), c.setup.layer.thickness_diameters,
                  static_cast<unsigned long long>(c.seed), omp_get_max_threads());
-  const auto start = std::chrono::steady_clock::now();
-  double next = o.progress_interval;
+  ProgressPace pace(o);
   const auto progress = [&](const Simulation& sim, double t, double ke) {
-    if (o.quiet) return;
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (wall < next) return;
-    next = wall + o.progress_interval;
+    if (!pace.due()) return;
     std::fprintf(stderr, "powderbed: slip: t = %.4g s simulated, %zu particles, kinetic energy %.3g J/particle\n", t,
                  sim.particles().size(), ke);
   };
@@ -156,13 +143,9 @@ void run(const SlipOptions& o) {
 }  // namespace
 
 void add_slip_command(CLI::App& app) {
-  auto o = std::make_shared<SlipOptions>();
+  auto o = std::make_shared<ExperimentOptions>();
   CLI::App* cmd = app.add_subcommand("slip", "Slipping angle of a thin layer on a tilted plate; write DIR/summary.json, DIR/final.h5");
-  cmd->add_option("config", o->config, "Slip config (YAML, SI units), e.g. data/paper/slip.yaml")->required();
-  add_out_option(cmd, o->out, "Output directory (created after the config is validated)");
-  add_set_option(cmd, o->overrides, "materials.powder.sliding_friction=0.5");
-  add_threads_option(cmd, o->threads);
-  add_progress_options(cmd, o->quiet, o->progress_interval);
+  add_experiment_options(cmd, *o, "Slip", "data/paper/slip.yaml");
   cmd->callback([o] { run(*o); });
 }
 
