@@ -1,7 +1,7 @@
 # The `powderbed` executable: one CLI11 app, each sub-command in its own apps/cmd_*.cpp.
 # The commands form a library so that tests can link them too.
 file(GLOB POWDERBED_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_library(powderbed_app_lib STATIC ${POWDERBED_COMMAND_SOURCES} bench_cpus.cpp cli_options.cpp command_log.cpp machine_load.cpp experiment_command.cpp)
+add_library(powderbed_app_lib STATIC ${POWDERBED_COMMAND_SOURCES} bench_cpus.cpp cli_options.cpp command_log.cpp machine_load.cpp experiment_command.cpp bench_bed.cpp)
 target_include_directories(powderbed_app_lib PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(powderbed_app_lib PUBLIC powderbed_studies powderbed_calibration powderbed_io CLI11::CLI11
                       nlohmann_json::nlohmann_json)
