@@ -190,13 +190,9 @@ void read_layer(const MapReader& m, const powder::PowderSpec& powder, SlipLayer&
   l.length_diameters = m.number_or("length_diameters", l.length_diameters, Range::positive());
   l.width_diameters = m.number_or("width_diameters", l.width_diameters, Range::positive());
   if (m.has("periodic")) {
-    const YAML::Node v = m.value("periodic");
-    bool px = false, py = false;
-    if (!v.IsSequence() || v.size() != 2 || !YAML::convert<bool>::decode(v[0], px) ||
-        !YAML::convert<bool>::decode(v[1], py))
-      throw m.error("periodic", "a list of 2 booleans [x, y]", io::describe_node(v));
-    l.periodic_x = px;
-    l.periodic_y = py;
+    const std::vector<bool> periodic = m.booleans("periodic", 2);
+    l.periodic_x = periodic[0];
+    l.periodic_y = periodic[1];
   }
   l.packing = m.number_or("packing", l.packing, {0.0, 0.5, false, false});
   l.bulk_packing = m.number_or("bulk_packing", l.bulk_packing, {0.0, 0.75, false, false});

@@ -441,16 +441,25 @@ std::vector<double> MapReader::numbers(const std::string& key, const Range& rang
   return out;
 }
 
-std::array<bool, 3> MapReader::bools3(const std::string& key) const {
-  const std::string expected = "a list of 3 booleans [x, y, z]";
+std::vector<bool> MapReader::booleans(const std::string& key, std::size_t count) const {
+  const std::string expected = "a list of " + std::to_string(count) + " booleans " +
+                               (count == 2 ? "[x, y]" : count == 3 ? "[x, y, z]" : "");
   const Entry e = require(key, expected);
   const Location where = location_of(child_path(key), e.key);
-  if (!e.value.IsSequence() || e.value.size() != 3) throw InputError(where, expected, describe_node(e.value));
-  std::array<bool, 3> out{};
-  for (int a = 0; a < 3; ++a)
-    if (!e.value[a].IsScalar() || !YAML::convert<bool>::decode(e.value[a], out[a]))
+  if (!e.value.IsSequence() || e.value.size() != count) throw InputError(where, expected, describe_node(e.value));
+  std::vector<bool> out(count);
+  for (std::size_t a = 0; a < count; ++a) {
+    bool v = false;
+    if (!e.value[a].IsScalar() || !YAML::convert<bool>::decode(e.value[a], v))
       throw InputError(where, expected, describe_node(e.value));
+    out[a] = v;
+  }
   return out;
+}
+
+std::array<bool, 3> MapReader::bools3(const std::string& key) const {
+  const std::vector<bool> v = booleans(key, 3);
+  return {v[0], v[1], v[2]};
 }
 
 MapReader MapReader::map(const std::string& key) const {

@@ -127,6 +127,8 @@ class MapReader {
   Vec3 direction(const std::string& key) const;  // a vec3, normalised; the zero vector is an error
   std::vector<double> numbers(const std::string& key, const Range& range = Range::any(),
                               std::size_t min_count = 1) const;
+  // A list of `count` booleans, e.g. periodic: [true, false].
+  std::vector<bool> booleans(const std::string& key, std::size_t count) const;
   std::array<bool, 3> bools3(const std::string& key) const;
 
   MapReader map(const std::string& key) const;
