@@ -123,6 +123,11 @@ struct CaseWorld {
   double blade_front() const { return layout.blade_front_start + sim.wall_offset(layout.blade).x(); }
 };
 
+// The reservoir: what lies below the blade's path over the accumulation zone.
+ReservoirRegion reservoir_of(const SpreadingLayout& l) {
+  return {l.accumulation_begin, l.accumulation_end, l.blade_bottom};
+}
+
 SimulationSettings case_settings(const SpreadConfig& cfg, const SpreadingLayout& layout, int threads) {
   SimulationSettings settings;
   settings.domain = layout.domain;
@@ -176,8 +181,7 @@ FilledBed fill_or_reuse(CaseWorld& w, const SpreadConfig& study, const SpreadCas
   const SpreadingLayout& l = w.layout;
   f.arrays = arrays_of(w.sim);
   f.feedstock = analyze_powder(f.arrays.radius, f.arrays.mass);
-  // The reservoir: what lies below the blade's path over the accumulation zone.
-  const ReservoirRegion reservoir{l.accumulation_begin, l.accumulation_end, l.blade_bottom};
+  const ReservoirRegion reservoir = reservoir_of(l);
   f.pocket_before = analyze_reservoir(f.arrays.position, f.arrays.radius, f.arrays.mass, reservoir);
   for (const Vec3& x : f.arrays.position)
     if (x.x() >= l.accumulation_end || x.x() < l.accumulation_begin) ++f.spilled;
@@ -287,7 +291,7 @@ CaseAnalysis analyse(const CaseWorld& w, const SpreadPass& pass) {
   region.bulk_density = w.cfg.powder.density;
   region.surface_cell = w.cfg.analysis.surface_cell;
   a.bed = analyze_bed(fin.position, fin.radius, fin.mass, region);
-  const ReservoirRegion reservoir{l.accumulation_begin, l.accumulation_end, l.blade_bottom};
+  const ReservoirRegion reservoir = reservoir_of(l);
   a.pocket_after = analyze_reservoir(fin.position, fin.radius, fin.mass, reservoir);
   a.remaining = analyze_powder(fin.radius, fin.mass);
   a.steady = steady_heap(pass.heap, w.cfg.analysis.plateau);
